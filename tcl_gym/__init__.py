@@ -1,0 +1,43 @@
+"""Constrained Gymnasium environments of the TCL paper.
+
+Importing :mod:`tcl_gym` registers the environments::
+
+    import gymnasium as gym
+    import tcl_gym  # noqa: F401
+
+    env = gym.make("TCL/TrayCarry-v0", object="T", start_goal="random")
+    obs, info = env.reset(seed=0)
+    obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    info["cost"], info["is_success"], info["goal_reached"]
+"""
+
+from gymnasium.envs.registration import register
+
+from tcl_gym.envs.curves import Curve
+from tcl_gym.envs.tray_carry import ObjectShape
+
+__version__ = "0.1.0"
+
+#: Episode length T of the paper's 2D tasks.
+EPISODE_STEPS = 100
+
+#: The registered 2D environment ids, in the paper's order.
+ENV_IDS_2D = ("TCL/TrayCarry-v0", "TCL/WallFollow-v0", "TCL/Wipe-v0")
+
+register(
+    id="TCL/TrayCarry-v0",
+    entry_point="tcl_gym.envs.tray_carry:TrayCarryEnv",
+    max_episode_steps=EPISODE_STEPS,
+)
+register(
+    id="TCL/WallFollow-v0",
+    entry_point="tcl_gym.envs.wall_follow:WallFollowEnv",
+    max_episode_steps=EPISODE_STEPS,
+)
+register(
+    id="TCL/Wipe-v0",
+    entry_point="tcl_gym.envs.wipe:WipeEnv",
+    max_episode_steps=EPISODE_STEPS,
+)
+
+__all__ = ["ENV_IDS_2D", "EPISODE_STEPS", "Curve", "ObjectShape", "__version__"]

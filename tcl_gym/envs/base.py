@@ -1,0 +1,268 @@
+"""The contract every ``tcl_gym`` environment shares.
+
+A :class:`ConstrainedEnv` is an ordinary Gymnasium 1.x environment (5-tuple ``step``) whose
+ground-truth constraint cost travels in ``info["cost"]``, next to ``info["is_success"]`` and
+``info["goal_reached"]``. Its reward, cost and task features are also exposed as pure,
+batched functions of observations, so that learned rewards can be compared with the truth
+without stepping.
+
+Conventions shared by all environments:
+
+* The batched functions take the observation *returned by* a step (the state after the
+  action) and that action: ``reward == task_reward(next_obs[None], action[None])[0]`` and
+  ``info["cost"] == cost(next_obs[None], action[None])[0]`` exactly. ``step`` computes its
+  reward and cost through these very functions, so the two can never drift apart.
+* ``goal_reached`` is sticky: once the goal was reached in an episode it stays ``True``.
+  ``is_success`` is ``goal_reached`` and no violation so far in the episode; its value in the
+  last ``info`` of an episode is the paper's task success.
+* Actions outside the action box are clipped; actions of the wrong shape or containing NaN
+  or inf raise :class:`ValueError`.
+"""
+
+from __future__ import annotations
+
+import abc
+from typing import Any, ClassVar, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+def goal_reward(distance: NDArray[np.floating[Any]], tolerance: float) -> FloatArray:
+    """The paper's goal-reaching reward ``r_E = 1[d <= tol] - 0.1 * d * 1[d > tol]``.
+
+    Args:
+        distance: Distances to the goal, any shape.
+        tolerance: The goal tolerance (the paper uses 0.01).
+
+    Returns:
+        The reward for each distance, as ``float64``.
+    """
+    d = np.asarray(distance, dtype=np.float64)
+    return np.where(d <= tolerance, 1.0, -0.1 * d)
+
+
+def check_batch(
+    env_name: str, name: str, array: Any, dim: int
+) -> NDArray[np.float64]:
+    """Return ``array`` as a float64 array of shape ``(..., dim)`` or raise ``ValueError``.
+
+    Args:
+        env_name: The environment's class name, for the error message.
+        name: The argument's name (``"obs"`` or ``"action"``), for the error message.
+        array: The batch to check.
+        dim: The required size of the last axis.
+
+    Returns:
+        The batch as ``float64``.
+    """
+    arr = np.asarray(array, dtype=np.float64)
+    if arr.ndim == 0 or arr.shape[-1] != dim:
+        raise ValueError(
+            f"{env_name}: `{name}` must have shape (..., {dim}), got {arr.shape}; "
+            f"pass a batch of {name}s stacked along the first axes."
+        )
+    return arr
+
+
+class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
+    """Base class of the constrained environments (see the module docstring).
+
+    Subclasses implement the scene (:meth:`_reset_scene`, :meth:`_simulate`,
+    :meth:`_observe`, :meth:`_is_lost`, :meth:`_draw`) and the three batched functions;
+    this class implements ``reset``, ``step``, the ``info`` bookkeeping, action checking and
+    rendering.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+
+    #: Goal tolerance ``tol`` of the reward ``r_E`` and of ``goal_reached``.
+    goal_tolerance: float = 0.01
+
+    observation_space: gym.spaces.Box
+    action_space: gym.spaces.Box
+
+    def __init__(self, render_mode: str | None = None) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"{type(self).__name__}: unknown render_mode {render_mode!r}; "
+                f"valid ones are {self.metadata['render_modes']} or None."
+            )
+        self.render_mode = render_mode
+        self._goal_reached = False
+        self._violated = False
+        self._last_cost = 0.0
+        self._window: Any = None
+        self._clock: Any = None
+
+    # ------------------------------------------------------------------ batched functions
+    @abc.abstractmethod
+    def task_reward(self, obs: Any, action: Any) -> FloatArray:
+        """The task reward ``r_E`` of (next observation, action) pairs, batched.
+
+        Args:
+            obs: Observations returned by ``step``, shape ``(..., obs_dim)``.
+            action: The actions that led to them, shape ``(..., act_dim)``.
+
+        Returns:
+            ``r_E`` with shape ``(...)``.
+        """
+
+    @abc.abstractmethod
+    def cost(self, obs: Any, action: Any) -> FloatArray:
+        """The ground-truth constraint cost ``c_E`` (0.0 or 1.0), batched.
+
+        Args:
+            obs: Observations returned by ``step``, shape ``(..., obs_dim)``.
+            action: The actions that led to them, shape ``(..., act_dim)``.
+
+        Returns:
+            ``c_E`` with shape ``(...)``.
+        """
+
+    @abc.abstractmethod
+    def task_features(self, obs: Any) -> FloatArray:
+        """The features spanning the task-reward space ``R_p``, batched.
+
+        Args:
+            obs: Observations, shape ``(..., obs_dim)``.
+
+        Returns:
+            Features with shape ``(..., n_features)``.
+        """
+
+    @abc.abstractmethod
+    def goal_distance(self, obs: Any) -> FloatArray:
+        """The distance ``d`` to the goal used by ``r_E`` and ``goal_reached``, batched.
+
+        Args:
+            obs: Observations, shape ``(..., obs_dim)``.
+
+        Returns:
+            ``d`` with shape ``(...)``.
+        """
+
+    # ------------------------------------------------------------------ scene hooks
+    @abc.abstractmethod
+    def _reset_scene(self, options: dict[str, Any] | None) -> None:
+        """Build the scene of a new episode, drawing randomness from ``self.np_random``."""
+
+    @abc.abstractmethod
+    def _simulate(self, action: NDArray[np.float64]) -> None:
+        """Apply a (checked, clipped) action and advance the physics by one control step."""
+
+    @abc.abstractmethod
+    def _observe(self) -> NDArray[np.float32]:
+        """The current observation, inside ``observation_space``."""
+
+    @abc.abstractmethod
+    def _is_lost(self) -> bool:
+        """Whether the task is physically lost (ends the episode with ``terminated``)."""
+
+    @abc.abstractmethod
+    def _draw(self, canvas: Any) -> None:
+        """Draw the scene on a :class:`tcl_gym.envs.rendering.Canvas`."""
+
+    def _extra_info(self) -> dict[str, Any]:
+        """Environment-specific entries added to every ``info``."""
+        return {}
+
+    # ------------------------------------------------------------------ gymnasium API
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start a new episode; every random draw comes from ``seed``."""
+        super().reset(seed=seed)
+        self._reset_scene(options)
+        self._goal_reached = False
+        self._violated = False
+        obs = self._observe()
+        zero = np.zeros(self.action_space.shape, dtype=np.float64)
+        self._last_cost = float(self.cost(obs[None], zero[None])[0])
+        self._goal_reached = bool(self.goal_distance(obs[None])[0] <= self.goal_tolerance)
+        # A start inside the constraint region is not a violation by the agent.
+        info = self._info(self._last_cost)
+        if self.render_mode == "human":
+            self.render()
+        return obs, info
+
+    def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Apply ``action`` for one control step (see the class docstring)."""
+        act = self._check_action(action)
+        self._simulate(act)
+        obs = self._observe()
+        lost = self._is_lost()
+        reward = float(self.task_reward(obs[None], act[None])[0])
+        cost = float(self.cost(obs[None], act[None])[0])
+        self._last_cost = cost
+        self._violated = self._violated or cost > 0.0
+        if not lost and self.goal_distance(obs[None])[0] <= self.goal_tolerance:
+            self._goal_reached = True
+        info = self._info(cost)
+        info["reward_goal"] = reward if reward > 0.0 else 0.0
+        info["reward_distance"] = reward if reward <= 0.0 else 0.0
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, lost, False, info
+
+    def _info(self, cost: float) -> dict[str, Any]:
+        info: dict[str, Any] = {
+            "cost": cost,
+            "is_success": self._goal_reached and not self._violated,
+            "goal_reached": self._goal_reached,
+        }
+        info.update(self._extra_info())
+        return info
+
+    def _check_action(self, action: Any) -> NDArray[np.float64]:
+        try:
+            act = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(
+                f"{type(self).__name__}: action {action!r} is not numeric; pass an array "
+                f"of shape {self.action_space.shape}."
+            ) from exc
+        if act.shape != self.action_space.shape:
+            raise ValueError(
+                f"{type(self).__name__}: action must have shape {self.action_space.shape}, "
+                f"got shape {act.shape} ({action!r})."
+            )
+        if not np.all(np.isfinite(act)):
+            raise ValueError(
+                f"{type(self).__name__}: action contains NaN or inf: {action!r}; "
+                "actions must be finite."
+            )
+        return np.clip(act, self.action_space.low, self.action_space.high)
+
+    # ------------------------------------------------------------------ rendering
+    def render(self) -> np.ndarray | None:  # type: ignore[override]
+        """Draw the scene: ``rgb_array`` returns an ``(H, W, 3)`` uint8 image."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                f"{type(self).__name__}.render() called without a render_mode; pass "
+                'render_mode="rgb_array" to gym.make.'
+            )
+            return None
+        from tcl_gym.envs.rendering import Canvas
+
+        canvas = self._make_canvas(Canvas)
+        self._draw(canvas)
+        if self.render_mode == "rgb_array":
+            return canvas.to_array()
+        self._window, self._clock = canvas.show(self._window, self._clock, self.metadata["render_fps"])
+        return None
+
+    @abc.abstractmethod
+    def _make_canvas(self, canvas_cls: Any) -> Any:
+        """Create a canvas whose world bounds frame this scene."""
+
+    def close(self) -> None:
+        """Close the human-mode window, if any."""
+        if self._window is not None:
+            import pygame
+
+            pygame.display.quit()
+            self._window = None

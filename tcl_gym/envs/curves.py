@@ -1,0 +1,174 @@
+"""Curves ``y = f(x)`` for walls and surfaces: named families and user-supplied shapes.
+
+WallFollow's walls and Wipe's surfaces are both graphs of a function of ``x``. A scenario is
+given as one of:
+
+* a family name (``"demo"``, ``"sinusoidal"``): the environment draws a member at each
+  ``reset`` from its own seeded generator;
+* a callable ``f(x) -> y`` (vectorised over a numpy array or not): sampled on the
+  environment's x range;
+* a polyline, an array-like of shape ``(N, 2)`` with strictly increasing ``x``;
+* a :class:`Curve`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any, Union
+
+import numpy as np
+from numpy.typing import NDArray
+
+#: What users may pass as a wall or surface.
+CurveSpec = Union[str, "Curve", Callable[..., Any], NDArray[np.floating[Any]], list[Any]]
+
+#: A family draws one curve from a generator.
+CurveFamily = Callable[[np.random.Generator], "Curve"]
+
+
+@dataclass(frozen=True)
+class Curve:
+    """A polyline graph ``y = f(x)``, sorted by strictly increasing ``x``.
+
+    Attributes:
+        points: Vertices, shape ``(N, 2)`` with ``N >= 2``, ``float64``.
+        name: A short description (shown in ``info`` and figures).
+    """
+
+    points: NDArray[np.float64]
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        pts = np.asarray(self.points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 2:
+            raise ValueError(
+                f"A curve polyline must have shape (N, 2) with N >= 2, got {pts.shape}; "
+                "pass [[x0, y0], [x1, y1], ...]."
+            )
+        if not np.all(np.isfinite(pts)):
+            raise ValueError("A curve polyline contains NaN or inf; all vertices must be finite.")
+        if np.any(np.diff(pts[:, 0]) <= 0):
+            raise ValueError(
+                "A curve polyline must have strictly increasing x (a graph y = f(x)); "
+                "sort the vertices by x and remove duplicates."
+            )
+        object.__setattr__(self, "points", pts)
+
+    @classmethod
+    def from_function(
+        cls, f: Callable[..., Any], x_range: tuple[float, float], n: int = 201, name: str = "custom"
+    ) -> Curve:
+        """Sample ``y = f(x)`` at ``n`` evenly spaced ``x`` in ``x_range``.
+
+        Args:
+            f: The function; called on a numpy array, or element-wise if that fails.
+            x_range: ``(x_min, x_max)``.
+            n: Number of vertices.
+            name: A short description.
+
+        Returns:
+            The sampled curve.
+        """
+        xs = np.linspace(x_range[0], x_range[1], n)
+        try:
+            ys = np.asarray(f(xs), dtype=np.float64)
+            if ys.shape != xs.shape:
+                raise ValueError
+        except Exception:
+            try:
+                ys = np.array([float(f(float(x))) for x in xs])
+            except Exception as exc:
+                raise ValueError(
+                    f"The curve function {f!r} failed on x in {x_range}: {exc}; it must map "
+                    "a float x to a float y."
+                ) from exc
+        if not np.all(np.isfinite(ys)):
+            raise ValueError(
+                f"The curve function {f!r} returned NaN or inf on x in {x_range}; it must be "
+                "finite there."
+            )
+        return cls(np.stack([xs, ys], axis=1), name=name)
+
+    def y(self, x: Any) -> NDArray[np.float64]:
+        """Height of the curve at ``x`` (linear interpolation, constant beyond the ends)."""
+        return np.interp(x, self.points[:, 0], self.points[:, 1])
+
+    def slope(self, x: Any) -> NDArray[np.float64]:
+        """Slope ``dy/dx`` of the segment under ``x``."""
+        xs, ys = self.points[:, 0], self.points[:, 1]
+        i = np.clip(np.searchsorted(xs, x) - 1, 0, len(xs) - 2)
+        return (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i])
+
+
+def resolve_curve(
+    spec: CurveSpec,
+    *,
+    what: str,
+    families: Mapping[str, CurveFamily],
+    x_range: tuple[float, float],
+    n: int = 201,
+) -> Curve | CurveFamily:
+    """Turn a user's curve argument into a :class:`Curve` or a named family.
+
+    Args:
+        spec: The argument (see the module docstring).
+        what: Its name in error messages (``"wall"``, ``"surface"``).
+        families: The named families the environment offers.
+        x_range: Where callables are sampled.
+        n: Vertices when sampling a callable.
+
+    Returns:
+        A fixed curve, or a family to draw from at each reset.
+    """
+    if isinstance(spec, str):
+        if spec not in families:
+            raise ValueError(
+                f"Unknown {what} {spec!r}; valid names are {sorted(families)}, or pass a "
+                "callable y = f(x), an (N, 2) polyline or a tcl_gym.Curve."
+            )
+        return families[spec]
+    if isinstance(spec, Curve):
+        return spec
+    if callable(spec):
+        return Curve.from_function(spec, x_range, n=n, name=getattr(spec, "__name__", "custom"))
+    try:
+        pts = np.asarray(spec, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"Cannot use {spec!r} as a {what}: pass a name in {sorted(families)}, a callable "
+            "y = f(x), an (N, 2) polyline or a tcl_gym.Curve."
+        ) from exc
+    return Curve(pts)
+
+
+def sinusoid_family(
+    f: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]],
+    low: Any,
+    high: Any,
+    x_range: tuple[float, float],
+    label: str,
+    n: int = 201,
+) -> CurveFamily:
+    """A family ``y = f(x, params)`` with parameters drawn uniformly in ``[low, high]``.
+
+    Args:
+        f: ``f(x, params)`` vectorised over ``x``.
+        low: Lower bounds of the parameters.
+        high: Upper bounds of the parameters.
+        x_range: Sampled x range.
+        label: Format string for the curve name, filled with the parameters.
+        n: Number of vertices.
+
+    Returns:
+        A function drawing one curve from a generator.
+    """
+    low_arr = np.asarray(low, dtype=np.float64)
+    high_arr = np.asarray(high, dtype=np.float64)
+    xs = np.linspace(x_range[0], x_range[1], n)
+
+    def draw(rng: np.random.Generator) -> Curve:
+        params = rng.uniform(low_arr, high_arr)
+        return Curve(np.stack([xs, f(xs, params)], axis=1), name=label.format(*params))
+
+    return draw

@@ -1,0 +1,71 @@
+"""Scripted constraint-respecting experts, and greedy policies that ignore the constraint.
+
+Like Gymnasium's ``lunar_lander.heuristic``: hand-written controllers used by the tests, as
+a source of demonstrations, and to show that each environment's constraint matters (the
+greedy policy violates it, the expert does not). Their measured success and violation
+rates are in each class's docstring and in ``docs/``
+(``python benchmarks/env_experts.py``).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import gymnasium as gym
+
+from tcl_gym.experts.base import ScriptedPolicy
+from tcl_gym.experts.tray_carry import TrayCarryExpert, TrayCarryGreedy
+from tcl_gym.experts.wall_follow import WallFollowExpert, WallFollowGreedy
+from tcl_gym.experts.wipe import WipeExpert, WipeGreedy
+
+_POLICIES: dict[str, tuple[type[ScriptedPolicy], type[ScriptedPolicy]]] = {
+    "TrayCarryEnv": (TrayCarryExpert, TrayCarryGreedy),
+    "WallFollowEnv": (WallFollowExpert, WallFollowGreedy),
+    "WipeEnv": (WipeExpert, WipeGreedy),
+}
+
+
+def _lookup(env: gym.Env[Any, Any], index: int, what: str) -> ScriptedPolicy:
+    name = type(env.unwrapped).__name__
+    if name not in _POLICIES:
+        raise ValueError(
+            f"No scripted {what} for {name}; scripted policies exist for {sorted(_POLICIES)}."
+        )
+    return _POLICIES[name][index](env)
+
+
+def make_expert(env: gym.Env[Any, Any]) -> ScriptedPolicy:
+    """The scripted constraint-respecting expert of ``env``.
+
+    Args:
+        env: An environment made with ``gym.make`` (any wrappers).
+
+    Returns:
+        A policy with SB3's ``predict`` interface.
+    """
+    return _lookup(env, 0, "expert")
+
+
+def make_greedy(env: gym.Env[Any, Any]) -> ScriptedPolicy:
+    """A policy that drives straight at the goal as fast as allowed, ignoring the constraint.
+
+    Args:
+        env: An environment made with ``gym.make`` (any wrappers).
+
+    Returns:
+        A policy with SB3's ``predict`` interface.
+    """
+    return _lookup(env, 1, "greedy policy")
+
+
+__all__ = [
+    "ScriptedPolicy",
+    "TrayCarryExpert",
+    "TrayCarryGreedy",
+    "WallFollowExpert",
+    "WallFollowGreedy",
+    "WipeExpert",
+    "WipeGreedy",
+    "make_expert",
+    "make_greedy",
+]
