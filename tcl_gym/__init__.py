@@ -13,8 +13,6 @@ Importing :mod:`tcl_gym` registers the environments::
 
 from gymnasium.envs.registration import register
 
-from tcl_gym.envs.curves import Curve
-from tcl_gym.envs.tray_carry import ObjectShape
 
 __version__ = "0.1.0"
 
@@ -40,4 +38,4 @@ register(
     max_episode_steps=EPISODE_STEPS,
 )
 
-__all__ = ["ENV_IDS_2D", "EPISODE_STEPS", "Curve", "ObjectShape", "__version__"]
+__all__ = ["ENV_IDS_2D", "EPISODE_STEPS", "__version__"]

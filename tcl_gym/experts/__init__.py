@@ -14,14 +14,13 @@ from typing import Any
 import gymnasium as gym
 
 from tcl_gym.experts.base import ScriptedPolicy
-from tcl_gym.experts.tray_carry import TrayCarryExpert, TrayCarryGreedy
-from tcl_gym.experts.wall_follow import WallFollowExpert, WallFollowGreedy
-from tcl_gym.experts.wipe import WipeExpert, WipeGreedy
+import importlib
 
-_POLICIES: dict[str, tuple[type[ScriptedPolicy], type[ScriptedPolicy]]] = {
-    "TrayCarryEnv": (TrayCarryExpert, TrayCarryGreedy),
-    "WallFollowEnv": (WallFollowExpert, WallFollowGreedy),
-    "WipeEnv": (WipeExpert, WipeGreedy),
+# TEMPORARY during parallel development: modules are imported on use.
+_POLICIES: dict[str, tuple[str, str, str]] = {
+    "TrayCarryEnv": ("tray_carry", "TrayCarryExpert", "TrayCarryGreedy"),
+    "WallFollowEnv": ("wall_follow", "WallFollowExpert", "WallFollowGreedy"),
+    "WipeEnv": ("wipe", "WipeExpert", "WipeGreedy"),
 }
 
 
@@ -31,7 +30,10 @@ def _lookup(env: gym.Env[Any, Any], index: int, what: str) -> ScriptedPolicy:
         raise ValueError(
             f"No scripted {what} for {name}; scripted policies exist for {sorted(_POLICIES)}."
         )
-    return _POLICIES[name][index](env)
+    module, *classes = _POLICIES[name]
+    cls = getattr(importlib.import_module(f"tcl_gym.experts.{module}"), classes[index])
+    policy: ScriptedPolicy = cls(env)
+    return policy
 
 
 def make_expert(env: gym.Env[Any, Any]) -> ScriptedPolicy:
@@ -58,14 +60,4 @@ def make_greedy(env: gym.Env[Any, Any]) -> ScriptedPolicy:
     return _lookup(env, 1, "greedy policy")
 
 
-__all__ = [
-    "ScriptedPolicy",
-    "TrayCarryExpert",
-    "TrayCarryGreedy",
-    "WallFollowExpert",
-    "WallFollowGreedy",
-    "WipeExpert",
-    "WipeGreedy",
-    "make_expert",
-    "make_greedy",
-]
+__all__ = ["ScriptedPolicy", "make_expert", "make_greedy"]
