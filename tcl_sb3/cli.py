@@ -1,0 +1,146 @@
+"""The ``tcl`` command line.
+
+``tcl demo`` is the library's main job on embedded defaults. Until the learning pipeline
+lands it rolls out the scripted constraint-respecting expert and the constraint-ignoring
+greedy policy in a scenario, prints their success and violation rates, and saves a
+film strip of one episode of each.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+
+def _env_classes() -> dict[str, Any]:
+    import gymnasium as gym
+
+    import tcl_gym
+
+    out = {}
+    for env_id in tcl_gym.ENV_IDS_2D:
+        entry = gym.spec(env_id).entry_point
+        assert isinstance(entry, str)
+        module, name = entry.split(":")
+        out[env_id] = getattr(__import__(module, fromlist=[name]), name)
+    return out
+
+
+def _film_strip(env_id: str, kwargs: dict[str, Any], policy_maker: Any, seed: int) -> Any:
+    import gymnasium as gym
+
+    env = gym.make(env_id, render_mode="rgb_array", **kwargs)
+    policy = policy_maker(env)
+    obs, _ = env.reset(seed=seed)
+    frames = [env.render()]
+    state: Any = None
+    start = True
+    for t in range(1, 101):
+        act, state = policy.predict(obs, state, episode_start=np.array([start]))
+        start = False
+        obs, _, term, trunc, _ = env.step(act)
+        if t % 20 == 0 or term or trunc:
+            frames.append(env.render())
+        if term or trunc:
+            break
+    env.close()
+    return np.concatenate(frames, axis=1)
+
+
+def demo(args: argparse.Namespace) -> int:
+    """Run the scripted-expert demo (see the module docstring)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from tcl_gym.experts import make_expert, make_greedy
+    from tcl_sb3.evaluation import evaluate
+
+    classes = _env_classes()
+    if args.env not in classes:
+        print(f"tcl demo: unknown --env {args.env!r}; choose one of {sorted(classes)}.",
+              file=sys.stderr)
+        return 2
+    scenarios = classes[args.env].scenarios
+    if args.scenario not in scenarios:
+        print(
+            f"tcl demo: unknown --scenario {args.scenario!r} for {args.env}; choose one of "
+            f"{sorted(scenarios)}.",
+            file=sys.stderr,
+        )
+        return 2
+    if args.episodes < 1:
+        print("tcl demo: --episodes must be >= 1.", file=sys.stderr)
+        return 2
+    kwargs = dict(scenarios[args.scenario])
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    rows = {}
+    for label, maker in (("scripted expert", make_expert), ("greedy (ignores c_E)", make_greedy)):
+        start = time.perf_counter()
+        # A throwaway env gives the policy its spaces and documented constants.
+        import gymnasium as gym
+
+        probe = gym.make(args.env, **kwargs)
+        metrics = evaluate(
+            maker(probe), args.env, env_kwargs=kwargs, n_episodes=args.episodes, seed=args.seed
+        )
+        rows[label] = metrics
+        print(f"  {label}: {args.episodes} episodes in {time.perf_counter() - start:.1f} s")
+
+    print(f"\n{args.env}, scenario {args.scenario!r}, seeds {args.seed}..{args.seed + args.episodes - 1}")
+    print(f"{'policy':<24}{'success':>10}{'goal':>10}{'violation':>12}{'ep. w/ viol.':>14}")
+    for label, m in rows.items():
+        print(
+            f"{label:<24}{m.task_success_rate:>10.1%}{m.goal_completion_rate:>10.1%}"
+            f"{m.violation_rate:>12.2%}{m.episode_violation_rate:>14.1%}"
+        )
+    with open(out / "metrics.json", "w") as fh:
+        json.dump({k: v.as_dict() for k, v in rows.items()}, fh, indent=2)
+
+    fig, axes = plt.subplots(2, 1, figsize=(12, 4.5))
+    for ax, (label, maker) in zip(axes, (("scripted expert", make_expert),
+                                          ("greedy", make_greedy)), strict=True):
+        ax.imshow(_film_strip(args.env, kwargs, maker, args.seed))
+        ax.set_title(f"{label}: frames every 20 steps (orange = constraint violated)")
+        ax.axis("off")
+    fig.tight_layout()
+    fig.savefig(out / "episodes.png", dpi=100)
+    plt.close(fig)
+    print(f"\nwrote {out / 'metrics.json'} and {out / 'episodes.png'}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``tcl``."""
+    parser = argparse.ArgumentParser(prog="tcl", description="Transferable constraint learning.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("demo", help="the main job on embedded defaults")
+    p.add_argument("--env", default="TCL/WallFollow-v0", help="environment id")
+    p.add_argument("--scenario", default="sinusoidal", help="named scenario of the env")
+    p.add_argument("--episodes", type=int, default=200, help="evaluation episodes")
+    p.add_argument("--seed", type=int, default=0, help="first episode seed")
+    p.add_argument("--out", default="runs/demo", help="output folder")
+    p.set_defaults(func=demo)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Entry point of the ``tcl`` console script."""
+    os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
+    args = build_parser().parse_args(argv)
+    code: int = args.func(args)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

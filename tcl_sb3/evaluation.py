@@ -1,0 +1,191 @@
+"""The paper's rollout metrics: violation, goal-completion and task-success rates.
+
+Metrics are computed from rollouts with the environment's *ground-truth* cost: the step's
+``info["true_cost"]`` when the env is wrapped to present a learned cost (the transfer
+wrapper keeps the true one there), ``info["cost"]`` otherwise.
+
+* violation rate = violating steps / all steps, summed over episodes (paper Sec.
+  "Experimental Setup": ``sum_i sum_{(s,a) in tau_i} c_E(s) / sum_i |tau_i|``);
+* goal-completion rate = share of episodes whose goal was reached, violations ignored;
+* task-success rate = share of episodes whose goal was reached with no violation
+  (the last ``info["is_success"]`` of the episode);
+* episode-violation rate = share of episodes with at least one violating step.
+
+Episodes are run in batches of ``n_envs`` environments stepped together with one batched
+``policy.predict`` call per step; episode ``k`` is always reset with seed ``seed + k``, so
+results do not depend on ``n_envs``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import asdict, dataclass, field
+from typing import Any, Protocol
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+
+class Policy(Protocol):
+    """Anything with SB3's ``predict`` (SB3 models, ``tcl_gym`` scripted policies)."""
+
+    def predict(
+        self,
+        observation: Any,
+        state: Any = None,
+        episode_start: Any = None,
+        deterministic: bool = True,
+    ) -> tuple[Any, Any]:
+        """Actions for a batch of observations."""
+        ...
+
+
+@dataclass(frozen=True)
+class RolloutMetrics:
+    """Metrics of a set of evaluation episodes (see the module docstring).
+
+    Attributes:
+        episodes: Number of episodes.
+        steps: Number of steps over all episodes.
+        violation_rate: Violating steps / all steps.
+        episode_violation_rate: Share of episodes with any violation.
+        goal_completion_rate: Share of episodes that reached the goal.
+        task_success_rate: Share of episodes that reached the goal with no violation.
+        mean_return: Mean undiscounted episode return of the env's reward.
+        per_episode: Per-episode arrays: ``success``, ``goal_reached``, ``violations``,
+            ``length``, ``return``.
+    """
+
+    episodes: int
+    steps: int
+    violation_rate: float
+    episode_violation_rate: float
+    goal_completion_rate: float
+    task_success_rate: float
+    mean_return: float
+    per_episode: dict[str, NDArray[Any]] = field(repr=False)
+
+    def as_dict(self, per_episode: bool = False) -> dict[str, Any]:
+        """A JSON-serialisable dict (per-episode arrays as lists when asked for)."""
+        out = asdict(self)
+        if per_episode:
+            out["per_episode"] = {k: v.tolist() for k, v in self.per_episode.items()}
+        else:
+            del out["per_episode"]
+        return out
+
+
+def true_cost(info: Mapping[str, Any]) -> float:
+    """The ground-truth cost of a step's ``info``, even under a learned-cost wrapper."""
+    if "true_cost" in info:
+        return float(info["true_cost"])
+    if "cost" not in info:
+        raise ValueError(
+            "The environment's info has no 'cost' (nor 'true_cost') key; evaluation needs "
+            "the ground-truth constraint cost in info['cost'] (tcl_gym envs provide it)."
+        )
+    return float(info["cost"])
+
+
+def evaluate(
+    policy: Policy,
+    env_factory: Callable[[], gym.Env[Any, Any]] | str,
+    *,
+    n_episodes: int = 100,
+    seed: int = 0,
+    n_envs: int = 8,
+    deterministic: bool = True,
+    env_kwargs: Mapping[str, Any] | None = None,
+) -> RolloutMetrics:
+    """Roll out ``policy`` and compute the paper's metrics.
+
+    Args:
+        policy: An object with SB3's ``predict``.
+        env_factory: An env id for ``gym.make`` or a zero-argument function making the env
+            (with its time limit).
+        n_episodes: Number of evaluation episodes.
+        seed: Episode ``k`` is reset with ``seed + k``.
+        n_envs: Environments stepped together (one batched ``predict`` per step).
+        deterministic: Passed to ``predict``.
+        env_kwargs: Constructor arguments when ``env_factory`` is an id.
+
+    Returns:
+        The metrics, with per-episode arrays.
+    """
+    if n_episodes < 1:
+        raise ValueError(f"n_episodes must be >= 1, got {n_episodes}.")
+    if n_envs < 1:
+        raise ValueError(f"n_envs must be >= 1, got {n_envs}.")
+    if isinstance(env_factory, str):
+        env_id, kwargs = env_factory, dict(env_kwargs or {})
+
+        def make() -> gym.Env[Any, Any]:
+            return gym.make(env_id, **kwargs)
+
+    else:
+        if env_kwargs:
+            raise ValueError("env_kwargs is only used with an env id; bind them in the factory.")
+        make = env_factory
+    envs = [make() for _ in range(min(n_envs, n_episodes))]
+
+    success = np.zeros(n_episodes, dtype=bool)
+    reached = np.zeros(n_episodes, dtype=bool)
+    violations = np.zeros(n_episodes, dtype=np.int64)
+    lengths = np.zeros(n_episodes, dtype=np.int64)
+    returns = np.zeros(n_episodes, dtype=np.float64)
+
+    next_episode = 0
+    slot_episode = [-1] * len(envs)  # the episode each env is running, -1 if idle
+    obs: list[Any] = [None] * len(envs)
+    episode_start = np.ones(len(envs), dtype=bool)
+    for i, env in enumerate(envs):
+        obs[i], _ = env.reset(seed=seed + next_episode)
+        slot_episode[i] = next_episode
+        next_episode += 1
+    state: Any = None
+    try:
+        while any(e >= 0 for e in slot_episode):
+            actions, state = policy.predict(
+                np.stack(obs), state=state, episode_start=episode_start, deterministic=deterministic
+            )
+            episode_start = np.zeros(len(envs), dtype=bool)
+            for i, env in enumerate(envs):
+                k = slot_episode[i]
+                if k < 0:
+                    continue
+                obs[i], reward, terminated, truncated, info = env.step(actions[i])
+                lengths[k] += 1
+                returns[k] += float(reward)
+                violations[k] += int(true_cost(info) > 0.0)
+                if terminated or truncated:
+                    success[k] = bool(info.get("is_success", False))
+                    reached[k] = bool(info.get("goal_reached", False))
+                    episode_start[i] = True
+                    if next_episode < n_episodes:
+                        obs[i], _ = env.reset(seed=seed + next_episode)
+                        slot_episode[i] = next_episode
+                        next_episode += 1
+                    else:
+                        slot_episode[i] = -1
+    finally:
+        for env in envs:
+            env.close()
+
+    steps = int(lengths.sum())
+    return RolloutMetrics(
+        episodes=n_episodes,
+        steps=steps,
+        violation_rate=float(violations.sum() / max(steps, 1)),
+        episode_violation_rate=float(np.mean(violations > 0)),
+        goal_completion_rate=float(reached.mean()),
+        task_success_rate=float(success.mean()),
+        mean_return=float(returns.mean()),
+        per_episode={
+            "success": success,
+            "goal_reached": reached,
+            "violations": violations,
+            "length": lengths,
+            "return": returns,
+        },
+    )
