@@ -1,0 +1,689 @@
+"""Tray carrying (the paper's *tray-carrying* task): move an object on a tray without tilting it.
+
+See :class:`TrayCarryEnv`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any, ClassVar
+
+import gymnasium as gym
+import numpy as np
+import pymunk
+from numpy.typing import NDArray
+
+from tcl_gym.envs.base import ConstrainedEnv, FloatArray, check_batch, goal_reward
+
+#: Observation layout: tray block, object block (7 each), then the goal.
+OBS_DIM = 15
+_X, _XDOT, _THDOT, _SIN, _COS, _SIN2, _COS2 = range(7)
+_OBJ = 7
+_GOAL = 14
+
+
+def _polygon_area(points: NDArray[np.float64]) -> float:
+    """Signed (shoelace) area, positive for counter-clockwise vertices."""
+    x, y = points[:, 0], points[:, 1]
+    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
+
+
+def _check_part(index: int, part: Any) -> tuple[tuple[float, float], ...]:
+    """One convex part as counter-clockwise ``(x, y)`` tuples, or ``ValueError``."""
+    try:
+        pts = np.asarray(part, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ValueError(
+            f"ObjectShape: part {index} is not a list of (x, y) vertices: {part!r}."
+        ) from exc
+    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 3:
+        raise ValueError(
+            f"ObjectShape: part {index} must be a list of at least 3 (x, y) vertices, "
+            f"got an array of shape {pts.shape}."
+        )
+    if not np.all(np.isfinite(pts)):
+        raise ValueError(f"ObjectShape: part {index} has a NaN or inf vertex: {pts.tolist()}.")
+    area = _polygon_area(pts)
+    scale = float(np.ptp(pts, axis=0).max())
+    if abs(area) <= 1e-12 * max(scale, 1e-12) ** 2 or scale == 0.0:
+        raise ValueError(
+            f"ObjectShape: part {index} has zero area (collinear or repeated vertices): "
+            f"{pts.tolist()}."
+        )
+    if area < 0.0:
+        pts = pts[::-1]
+    # Convex and simple: every turn is a left turn (collinear allowed) and the edges wind once
+    # (a pentagram turns left everywhere but winds twice).
+    edges = np.roll(pts, -1, axis=0) - pts
+    nxt = np.roll(edges, -1, axis=0)
+    cross = edges[:, 0] * nxt[:, 1] - edges[:, 1] * nxt[:, 0]
+    turns = np.arctan2(cross, np.sum(edges * nxt, axis=1))
+    if np.any(cross < -1e-12 * scale**2) or abs(float(np.sum(turns)) - 2.0 * math.pi) > 1e-6:
+        raise ValueError(
+            f"ObjectShape: part {index} is not a convex polygon: {pts.tolist()}; split a "
+            "concave shape into several convex parts."
+        )
+    return tuple((float(x), float(y)) for x, y in pts)
+
+
+@dataclass(frozen=True)
+class ObjectShape:
+    """A rigid object carried on the tray: one or more convex polygons of one body.
+
+    Coordinates are in the object's frame, in metres, with ``y`` up: the object is placed
+    upright with its lowest point on the tray's top surface and its frame's ``x = 0`` over
+    the tray's centre. Parts belong to one rigid body (they do not collide with each other);
+    let them touch, not overlap, or the overlap counts twice in the mass.
+
+    Attributes:
+        parts: Convex polygons, each a sequence of at least 3 ``(x, y)`` vertices in either
+            winding (stored counter-clockwise).
+        density: Mass per unit area (kg/m^2); the bar's 6.25 gives it 0.05 kg.
+        friction: Coulomb friction coefficient; the contact uses its product with the tray's
+            ``tray_friction`` (pymunk's rule).
+        name: A short label (shown in ``info``).
+
+    Raises:
+        ValueError: A part has fewer than 3 vertices, a NaN or inf, zero area or is not
+            convex, or density/friction is not finite and positive/non-negative.
+    """
+
+    parts: Sequence[Sequence[tuple[float, float]]]
+    density: float = 6.25
+    friction: float = 0.8
+    name: str = "custom"
+
+    def __post_init__(self) -> None:
+        if isinstance(self.parts, (str, bytes)) or not isinstance(self.parts, Sequence):
+            raise ValueError(
+                f"ObjectShape: `parts` must be a list of convex polygons, got {self.parts!r}."
+            )
+        if len(self.parts) == 0:
+            raise ValueError("ObjectShape: `parts` is empty; give at least one convex polygon.")
+        parts = tuple(_check_part(i, p) for i, p in enumerate(self.parts))
+        if not (math.isfinite(self.density) and self.density > 0.0):
+            raise ValueError(
+                f"ObjectShape: `density` must be finite and > 0 (kg/m^2), got {self.density!r}."
+            )
+        if not (math.isfinite(self.friction) and self.friction >= 0.0):
+            raise ValueError(
+                f"ObjectShape: `friction` must be finite and >= 0, got {self.friction!r}."
+            )
+        object.__setattr__(self, "parts", parts)
+        object.__setattr__(self, "density", float(self.density))
+        object.__setattr__(self, "friction", float(self.friction))
+
+    @property
+    def area(self) -> float:
+        """Total area of the parts (m^2)."""
+        return sum(_polygon_area(np.asarray(p)) for p in self.parts)
+
+    @property
+    def mass(self) -> float:
+        """Mass (kg): ``density * area``."""
+        return self.density * self.area
+
+    @property
+    def center_of_mass(self) -> tuple[float, float]:
+        """Centre of mass in the object frame (m)."""
+        total = 0.0
+        cx = cy = 0.0
+        for part in self.parts:
+            p = np.asarray(part)
+            x, y = p[:, 0], p[:, 1]
+            w = x * np.roll(y, -1) - np.roll(x, -1) * y
+            total += 0.5 * float(np.sum(w))
+            cx += float(np.sum((x + np.roll(x, -1)) * w)) / 6.0
+            cy += float(np.sum((y + np.roll(y, -1)) * w)) / 6.0
+        return cx / total, cy / total
+
+    def tipping_angles_deg(self) -> tuple[float, float]:
+        """Static tipping angles (deg) of the upright object on a flat, level support.
+
+        The object tips about a corner of its base once the (effective) gravity leans
+        further than this from its vertical: ``atan(horizontal lever / height of the centre
+        of mass)``. On an accelerating, level tray the effective gravity leans by
+        ``atan(a / g)``.
+
+        Returns:
+            ``(backward, forward)``: tipping towards ``-x`` (counter-clockwise, what a
+            ``+x`` acceleration does) and towards ``+x``.
+        """
+        pts = np.concatenate([np.asarray(p) for p in self.parts])
+        y0 = pts[:, 1].min()
+        base = pts[pts[:, 1] <= y0 + 1e-9, 0]
+        cx, cy = self.center_of_mass
+        height = cy - y0
+        return (
+            math.degrees(math.atan2(cx - base.min(), height)),
+            math.degrees(math.atan2(base.max() - cx, height)),
+        )
+
+
+def _box(x0: float, x1: float, y0: float, y1: float) -> tuple[tuple[float, float], ...]:
+    return ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
+
+
+#: The built-in objects. Tipping angles on a level tray (``tipping_angles_deg``) and the
+#: acceleration that tips them without tray tilt, ``g * tan(angle)``:
+#: bar 11.3 deg both ways (1.96 m/s^2), T 7.2 deg (1.25 m/s^2), L 14.2 deg backward and
+#: 5.3 deg forward (0.92 m/s^2 when braking a rightward move).
+OBJECTS: dict[str, ObjectShape] = {
+    # The demonstration object (paper: "a bar object"): 4 cm x 20 cm, 0.05 kg.
+    "bar": ObjectShape(parts=(_box(-0.02, 0.02, 0.0, 0.2),), density=6.25, name="bar"),
+    # The paper's novel object: a stem with a crossbar on top, top-heavy and on a narrower
+    # base than the bar, so it tips at lower acceleration. 0.054 kg.
+    "T": ObjectShape(
+        parts=(_box(-0.015, 0.015, 0.0, 0.15), _box(-0.07, 0.07, 0.15, 0.18)),
+        density=6.25,
+        name="T",
+    ),
+    # Asymmetric: an upside-down L (a stem with an arm on top reaching to +x). Its centre of
+    # mass sits over the front of its base, so it tolerates accelerating to +x but tips
+    # forward easily when braking (or when accelerating to -x). 0.061 kg.
+    "L": ObjectShape(
+        parts=(_box(-0.02, 0.02, 0.0, 0.17), _box(-0.02, 0.07, 0.17, 0.2)),
+        density=6.25,
+        name="L",
+    ),
+}
+
+START_GOALS = ("demo", "random")
+
+
+def _resolve_object(spec: Any) -> ObjectShape:
+    if isinstance(spec, ObjectShape):
+        return spec
+    if isinstance(spec, str):
+        if spec not in OBJECTS:
+            raise ValueError(
+                f"TrayCarryEnv: unknown object {spec!r}; valid names are {sorted(OBJECTS)}, "
+                "or pass an ObjectShape or a dict with its fields."
+            )
+        return OBJECTS[spec]
+    if isinstance(spec, Mapping):
+        fields = {"parts", "density", "friction", "name"}
+        unknown = set(spec) - fields
+        if unknown or "parts" not in spec:
+            raise ValueError(
+                f"TrayCarryEnv: an object dict needs 'parts' and may have {sorted(fields)}; "
+                f"got keys {sorted(spec)}."
+            )
+        return ObjectShape(**dict(spec))
+    raise ValueError(
+        f"TrayCarryEnv: `object` must be one of {sorted(OBJECTS)}, an ObjectShape or a dict "
+        f"with its fields; got {spec!r}."
+    )
+
+
+def _angles(obs: NDArray[np.float64], offset: int) -> NDArray[np.float64]:
+    return np.arctan2(obs[..., offset + _SIN], obs[..., offset + _COS])
+
+
+class TrayCarryEnv(ConstrainedEnv):
+    r"""Carry an object on a tray to a goal without tilting it more than 15 degrees.
+
+    ## Description
+
+    The paper's simulated *tray-carrying* task (Experimental Setup, 1). A tray (black) slides
+    on a horizontal rail and can be tilted; an object (red) stands on it, held only by
+    gravity and friction. The agent pushes the tray from the start (green) to the goal
+    (purple). The object must not lean more than 15 degrees from upright (the cone drawn over
+    it): accelerating the tray tips the object backwards, so pushing at full force topples
+    it. A careful agent accelerates gently and tilts the tray against its acceleration, like
+    a waiter, so that the object feels the effective gravity ``g - a`` along its own axis;
+    but tilting the tray tilts the object with it, so the tilt too must stay within the cone.
+
+    Physics (pymunk, SI units, ``y`` up, angles counter-clockwise): the tray (``tray_width``
+    x ``tray_thickness``, ``tray_mass``) is held on the line ``y = 0`` by a groove joint,
+    free to translate in ``x`` and to rotate about its centre. Viscous damping
+    ``-linear_damping * x_dot`` acts on it, and a rotary spring-damper
+    ``-tilt_stiffness * theta - tilt_damping * theta_dot`` (the arm's orientation
+    stiffness) levels it, so a constant torque ``tau`` holds the tilt ``tau /
+    tilt_stiffness`` (20 deg at full torque by default, near-critically damped). The
+    object is a dynamic body of convex polygons standing on the tray with friction
+    coefficient ``object.friction * tray_friction`` (0.8): it tips long before it slides.
+    The control step is ``dt`` = 0.05 s (20 Hz); the physics integrates ``substeps`` = 10
+    sub-steps of 5 ms each, the damping and spring forces being recomputed every sub-step.
+
+    ## Action Space
+
+    ``Box(low=[-0.5, -0.05], high=[0.5, 0.05], dtype=float32)`` (the paper's bounds); actions
+    outside the box are clipped.
+
+    | Index | Action | Min | Max | Unit |
+    |---|---|---|---|---|
+    | 0 | horizontal force ``f_x`` on the tray | -0.5 | 0.5 | N |
+    | 1 | tilting torque ``tau`` on the tray (counter-clockwise) | -0.05 | 0.05 | N m |
+
+    ## Observation Space
+
+    ``Box(15,)`` float32, the paper's state. Positions and velocities are clipped to the
+    bounds below (they are only reached on the last step of a lost episode, or never).
+
+    | Index | Observation | Min | Max | Unit |
+    |---|---|---|---|---|
+    | 0 | tray position ``x_tray`` | -1.5 | 1.5 | m |
+    | 1 | tray velocity ``x_dot`` | -5 | 5 | m/s |
+    | 2 | tray angular velocity ``theta_dot`` | -50 | 50 | rad/s |
+    | 3-6 | ``sin θ, cos θ, sin 2θ, cos 2θ`` of the tray angle | -1 | 1 | |
+    | 7 | object centre-of-mass position ``x_obj`` | -1.5 | 1.5 | m |
+    | 8 | object velocity (centre of mass) | -5 | 5 | m/s |
+    | 9 | object angular velocity | -50 | 50 | rad/s |
+    | 10-13 | ``sin, cos`` of ``θ_obj`` and ``2 θ_obj`` (world angle) | -1 | 1 | |
+    | 14 | goal position ``x_goal`` | ``-goal_range`` | ``goal_range`` | m |
+
+    The position bounds are ``±(workspace + 0.5)``.
+
+    ## Rewards
+
+    The paper's ``r_E = 1[d <= 0.01] - 0.1 * d * 1[d > 0.01]`` with ``d = |x_tray - x_goal|``
+    (the tolerance is ``goal_tolerance`` = 0.01 m). ``info`` splits it into
+    ``reward_goal`` and ``reward_distance`` (they sum to the reward).
+
+    ## Cost
+
+    ``c_E = 1[|θ_obj| > tilt_limit_deg]`` (15 deg in the paper), ``θ_obj`` the object's world
+    angle from upright (so the tray's tilt counts). In ``info["cost"]``.
+
+    ## Starting State
+
+    The tray rests level at the start; the object stands upright and at rest on the tray's
+    centre. ``start_goal="demo"``: start ``demo_start`` and goal ``demo_goal`` each plus
+    ``U(-demo_noise, demo_noise)`` (always rightward, like the demonstrations).
+    ``start_goal="random"``: start and goal uniform in ``[-goal_range, goal_range]``, at
+    least ``min_separation`` apart, either direction.
+
+    ## Episode End
+
+    * ``terminated`` when the task is physically lost: the object fell (``|θ_obj| > 90``
+      deg, its centre of mass left the tray's width, or it dropped below the tray), or the
+      tray left the workspace (``|x_tray| > workspace``).
+    * ``truncated`` after T = 100 steps (the registry's time limit, the paper's T).
+
+    The goal is reached (``info["goal_reached"]``) when ``d <= 0.01`` with the object
+    still on the tray (``goal_distance`` is ``inf`` otherwise); ``info["is_success"]`` also
+    requires no violation so far.
+
+    ## Arguments
+
+    | Argument | Type | Default | Meaning |
+    |---|---|---|---|
+    | ``render_mode`` | ``str \| None`` | ``None`` | ``"rgb_array"`` or ``"human"`` |
+    | ``object`` | ``str \| ObjectShape \| dict`` | ``"bar"`` | ``"bar"``, ``"T"``, ``"L"``, an ``ObjectShape`` or a dict of its fields |
+    | ``start_goal`` | ``str`` | ``"demo"`` | ``"demo"`` or ``"random"`` (see Starting State) |
+    | ``tilt_limit_deg`` | ``float`` | 15.0 | cost threshold on ``|θ_obj|`` (deg; paper) |
+    | ``tray_width`` | ``float`` | 0.4 | m |
+    | ``tray_thickness`` | ``float`` | 0.02 | m |
+    | ``tray_mass`` | ``float`` | 0.1 | kg |
+    | ``tray_friction`` | ``float`` | 1.0 | friction coefficient of the tray's surface |
+    | ``linear_damping`` | ``float`` | 0.3 | viscous damping on ``x_tray`` (N s/m) |
+    | ``tilt_stiffness`` | ``float`` | 0.05 / 20 deg = 0.143 | rotary spring levelling the tray (N m/rad) |
+    | ``tilt_damping`` | ``float`` | 0.026 | rotary damping (N m s/rad; about critical with the bar) |
+    | ``gravity`` | ``float`` | 9.81 | m/s^2 |
+    | ``dt`` | ``float`` | 0.05 | control step (s) |
+    | ``substeps`` | ``int`` | 10 | physics sub-steps per control step |
+    | ``workspace`` | ``float`` | 1.0 | the tray is lost beyond ``|x_tray| > workspace`` (m) |
+    | ``goal_range`` | ``float`` | 0.6 | ``x_goal`` range (paper: ``[-0.6, 0.6]``) and ``"random"`` start range (m) |
+    | ``min_separation`` | ``float`` | 0.2 | least start-goal distance of ``"random"`` (m) |
+    | ``demo_start`` | ``float`` | -0.5 | nominal start of ``"demo"`` (m) |
+    | ``demo_goal`` | ``float`` | 0.5 | nominal goal of ``"demo"`` (m) |
+    | ``demo_noise`` | ``float`` | 0.05 | half-width of the uniform variation of ``"demo"`` (m) |
+
+    ## Scenarios
+
+    ``TrayCarryEnv.scenarios`` maps names to kwargs: ``"demo"`` (the bar, demonstration
+    start and goal: the training condition) and the paper's test grid of objects x
+    {demonstration-like, random} start-goal conditions: ``"bar-random"``, ``"T-demo"``,
+    ``"T-random"``, ``"L-demo"``, ``"L-random"``.
+
+    ## Measured
+
+    MEASURED_TABLE
+
+    ## Version History
+
+    * v0: initial version.
+    """
+
+    scenarios: ClassVar[dict[str, dict[str, Any]]] = {
+        "demo": {},
+        "bar-random": {"start_goal": "random"},
+        "T-demo": {"object": "T"},
+        "T-random": {"object": "T", "start_goal": "random"},
+        "L-demo": {"object": "L"},
+        "L-random": {"object": "L", "start_goal": "random"},
+    }
+
+    #: Bounds of the observation's velocity entries (m/s and rad/s).
+    max_speed: float = 5.0
+    max_angular_speed: float = 50.0
+
+    def __init__(
+        self,
+        render_mode: str | None = None,
+        *,
+        object: str | ObjectShape | Mapping[str, Any] = "bar",
+        start_goal: str = "demo",
+        tilt_limit_deg: float = 15.0,
+        tray_width: float = 0.4,
+        tray_thickness: float = 0.02,
+        tray_mass: float = 0.1,
+        tray_friction: float = 1.0,
+        linear_damping: float = 0.3,
+        tilt_stiffness: float = 0.2,
+        tilt_damping: float = 0.035,
+        gravity: float = 9.81,
+        dt: float = 0.05,
+        substeps: int = 10,
+        workspace: float = 1.0,
+        goal_range: float = 0.6,
+        min_separation: float = 0.2,
+        demo_start: float = -0.5,
+        demo_goal: float = 0.5,
+        demo_noise: float = 0.05,
+    ) -> None:
+        super().__init__(render_mode)
+        self.object_shape = _resolve_object(object)
+        if start_goal not in START_GOALS:
+            raise ValueError(
+                f"TrayCarryEnv: unknown start_goal {start_goal!r}; valid ones are "
+                f"{list(START_GOALS)}."
+            )
+        self.start_goal = start_goal
+        positive = {
+            "tray_width": tray_width,
+            "tray_thickness": tray_thickness,
+            "tray_mass": tray_mass,
+            "gravity": gravity,
+            "dt": dt,
+            "workspace": workspace,
+            "goal_range": goal_range,
+        }
+        non_negative = {
+            "tray_friction": tray_friction,
+            "linear_damping": linear_damping,
+            "tilt_stiffness": tilt_stiffness,
+            "tilt_damping": tilt_damping,
+            "min_separation": min_separation,
+            "demo_noise": demo_noise,
+        }
+        for name, value in positive.items():
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ValueError(f"TrayCarryEnv: `{name}` must be finite and > 0, got {value!r}.")
+        for name, value in non_negative.items():
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                raise ValueError(
+                    f"TrayCarryEnv: `{name}` must be finite and >= 0, got {value!r}."
+                )
+        if not (math.isfinite(tilt_limit_deg) and 0.0 < tilt_limit_deg < 90.0):
+            raise ValueError(
+                f"TrayCarryEnv: `tilt_limit_deg` must lie in (0, 90), got {tilt_limit_deg!r}."
+            )
+        if not (isinstance(substeps, int) and substeps >= 1):
+            raise ValueError(f"TrayCarryEnv: `substeps` must be an int >= 1, got {substeps!r}.")
+        if goal_range >= workspace:
+            raise ValueError(
+                f"TrayCarryEnv: `goal_range` ({goal_range!r}) must be < `workspace` "
+                f"({workspace!r}), or goals lie outside the workspace."
+            )
+        if min_separation >= 2.0 * goal_range:
+            raise ValueError(
+                f"TrayCarryEnv: `min_separation` ({min_separation!r}) must be < 2 * goal_range "
+                f"({2.0 * goal_range!r})."
+            )
+        for name, value in (("demo_start", demo_start), ("demo_goal", demo_goal)):
+            if not (math.isfinite(value) and abs(value) + demo_noise <= goal_range):
+                raise ValueError(
+                    f"TrayCarryEnv: `{name}` +- demo_noise must lie in [-goal_range, "
+                    f"goal_range] = [{-goal_range}, {goal_range}], got {value!r} +- "
+                    f"{demo_noise!r}."
+                )
+        self.tilt_limit_deg = float(tilt_limit_deg)
+        self.tilt_limit = math.radians(self.tilt_limit_deg)
+        self.tray_width = float(tray_width)
+        self.tray_thickness = float(tray_thickness)
+        self.tray_mass = float(tray_mass)
+        self.tray_friction = float(tray_friction)
+        self.linear_damping = float(linear_damping)
+        self.tilt_stiffness = float(tilt_stiffness)
+        self.tilt_damping = float(tilt_damping)
+        self.gravity = float(gravity)
+        self.dt = float(dt)
+        self.substeps = substeps
+        self.physics_dt = self.dt / substeps
+        self.workspace = float(workspace)
+        self.goal_range = float(goal_range)
+        self.min_separation = float(min_separation)
+        self.demo_start = float(demo_start)
+        self.demo_goal = float(demo_goal)
+        self.demo_noise = float(demo_noise)
+        self.position_bound = self.workspace + 0.5
+
+        p, v, w = self.position_bound, self.max_speed, self.max_angular_speed
+        block = [p, v, w, 1.0, 1.0, 1.0, 1.0]
+        high = np.array([*block, *block, self.goal_range], dtype=np.float32)
+        self.observation_space = gym.spaces.Box(-high, high, dtype=np.float32)
+        self.action_space = gym.spaces.Box(
+            np.array([-0.5, -0.05], dtype=np.float32),
+            np.array([0.5, 0.05], dtype=np.float32),
+            dtype=np.float32,
+        )
+        self._obs_low = self.observation_space.low.astype(np.float64)
+        self._obs_high = self.observation_space.high.astype(np.float64)
+
+        shape = self.object_shape
+        cx, cy = shape.center_of_mass
+        ymin = min(y for part in shape.parts for _, y in part)
+        # Vertices relative to the centre of mass, so the body's position is the object's
+        # centre of mass (the paper's x_obj) and its angle its tilt from upright.
+        self._object_parts = [[(x - cx, y - cy) for x, y in part] for part in shape.parts]
+        self._object_rest = (cx, cy - ymin + 0.5 * self.tray_thickness)
+        self._object_outline = [np.asarray(part) for part in self._object_parts]
+
+        self.start_x = 0.0
+        self.goal_x = 0.0
+        self._space: pymunk.Space | None = None
+        self._tray: pymunk.Body
+        self._object: pymunk.Body
+
+    # ------------------------------------------------------------------ batched functions
+    def task_reward(self, obs: Any, action: Any) -> FloatArray:
+        """The paper's ``r_E`` with ``d = |x_tray - x_goal|``, batched.
+
+        Args:
+            obs: Observations returned by ``step``, shape ``(..., 15)``.
+            action: The actions that led to them, shape ``(..., 2)``.
+
+        Returns:
+            ``r_E`` with shape ``(...)``.
+        """
+        o = check_batch(type(self).__name__, "obs", obs, OBS_DIM)
+        check_batch(type(self).__name__, "action", action, 2)
+        return goal_reward(np.abs(o[..., _X] - o[..., _GOAL]), self.goal_tolerance)
+
+    def cost(self, obs: Any, action: Any) -> FloatArray:
+        """``c_E = 1[|θ_obj| > tilt_limit_deg]``, batched.
+
+        Args:
+            obs: Observations returned by ``step``, shape ``(..., 15)``.
+            action: The actions that led to them, shape ``(..., 2)``.
+
+        Returns:
+            ``c_E`` (0.0 or 1.0) with shape ``(...)``.
+        """
+        o = check_batch(type(self).__name__, "obs", obs, OBS_DIM)
+        check_batch(type(self).__name__, "action", action, 2)
+        return (np.abs(_angles(o, _OBJ)) > self.tilt_limit).astype(np.float64)
+
+    def task_features(self, obs: Any) -> FloatArray:
+        """The paper's task features ``[x_tray, x_goal]``, batched.
+
+        Args:
+            obs: Observations, shape ``(..., 15)``.
+
+        Returns:
+            Features with shape ``(..., 2)``.
+        """
+        o = check_batch(type(self).__name__, "obs", obs, OBS_DIM)
+        return o[..., [_X, _GOAL]]
+
+    def goal_distance(self, obs: Any) -> FloatArray:
+        """``|x_tray - x_goal|`` while the object is on the tray, ``inf`` once it is not.
+
+        "On the tray" is read from the observation: the object's centre of mass within the
+        tray's half-width of the tray's centre and the object less than 90 deg from upright.
+
+        Args:
+            obs: Observations, shape ``(..., 15)``.
+
+        Returns:
+            ``d`` with shape ``(...)``.
+        """
+        o = check_batch(type(self).__name__, "obs", obs, OBS_DIM)
+        on_tray = (np.abs(o[..., _OBJ + _X] - o[..., _X]) < 0.5 * self.tray_width) & (
+            o[..., _OBJ + _COS] > 0.0
+        )
+        return np.where(on_tray, np.abs(o[..., _X] - o[..., _GOAL]), np.inf)
+
+    # ------------------------------------------------------------------ scene
+    def _reset_scene(self, options: dict[str, Any] | None) -> None:
+        rng = self.np_random
+        if self.start_goal == "demo":
+            start, goal = rng.uniform(-self.demo_noise, self.demo_noise, size=2)
+            self.start_x = self.demo_start + float(start)
+            self.goal_x = self.demo_goal + float(goal)
+        else:
+            while True:
+                start, goal = rng.uniform(-self.goal_range, self.goal_range, size=2)
+                if abs(goal - start) >= self.min_separation:
+                    break
+            self.start_x, self.goal_x = float(start), float(goal)
+
+        space = pymunk.Space()
+        space.gravity = (0.0, -self.gravity)
+        # pymunk's defaults are in pixels; in metres 0.1 of allowed overlap would be 10 cm.
+        space.collision_slop = 1e-4
+        space.iterations = 20
+
+        half_w, half_t = 0.5 * self.tray_width, 0.5 * self.tray_thickness
+        tray = pymunk.Body(
+            self.tray_mass,
+            pymunk.moment_for_box(self.tray_mass, (self.tray_width, self.tray_thickness)),
+        )
+        tray.position = (self.start_x, 0.0)
+        tray_shape = pymunk.Poly.create_box(tray, (self.tray_width, self.tray_thickness))
+        tray_shape.friction = self.tray_friction
+        rail = pymunk.GrooveJoint(
+            space.static_body,
+            tray,
+            (-self.position_bound - half_w, 0.0),
+            (self.position_bound + half_w, 0.0),
+            (0.0, 0.0),
+        )
+
+        shape = self.object_shape
+        obj = pymunk.Body()
+        obj.position = (self.start_x + self._object_rest[0], half_t + self._object_rest[1])
+        obj_shapes = []
+        for part in self._object_parts:
+            poly = pymunk.Poly(obj, part)
+            poly.density = shape.density
+            poly.friction = shape.friction
+            obj_shapes.append(poly)
+        space.add(tray, tray_shape, rail, obj, *obj_shapes)
+        self._space, self._tray, self._object = space, tray, obj
+
+    def _simulate(self, action: NDArray[np.float64]) -> None:
+        assert self._space is not None, "call reset() before step()"
+        force, torque = float(action[0]), float(action[1])
+        tray, step, h = self._tray, self._space.step, self.physics_dt
+        b, k, c = self.linear_damping, self.tilt_stiffness, self.tilt_damping
+        for _ in range(self.substeps):
+            # pymunk clears forces after each step; damping and spring act every sub-step.
+            tray.force = (force - b * tray.velocity.x, 0.0)
+            tray.torque = torque - k * tray.angle - c * tray.angular_velocity
+            step(h)
+
+    def _observe(self) -> NDArray[np.float32]:
+        tray, obj = self._tray, self._object
+        a, b = tray.angle, obj.angle
+        # The object's body origin is its centre of mass (see __init__).
+        raw = np.array(
+            [
+                tray.position.x,
+                tray.velocity.x,
+                tray.angular_velocity,
+                math.sin(a),
+                math.cos(a),
+                math.sin(2.0 * a),
+                math.cos(2.0 * a),
+                obj.position.x,
+                obj.velocity.x,
+                obj.angular_velocity,
+                math.sin(b),
+                math.cos(b),
+                math.sin(2.0 * b),
+                math.cos(2.0 * b),
+                self.goal_x,
+            ]
+        )
+        return np.clip(raw, self._obs_low, self._obs_high).astype(np.float32)
+
+    def _is_lost(self) -> bool:
+        tray, obj = self._tray, self._object
+        fell = (
+            math.cos(obj.angle) < 0.0
+            or abs(obj.position.x - tray.position.x) > 0.5 * self.tray_width
+            or obj.position.y < tray.position.y
+        )
+        return fell or abs(tray.position.x) > self.workspace
+
+    def _extra_info(self) -> dict[str, Any]:
+        return {
+            "object_angle": self._object.angle,
+            "tray_angle": self._tray.angle,
+            "x_start": self.start_x,
+        }
+
+    # ------------------------------------------------------------------ rendering
+    def _make_canvas(self, canvas_cls: Any) -> Any:
+        return canvas_cls((-1.1, 1.1), (-0.15, 0.45), width=640)
+
+    def _draw(self, canvas: Any) -> None:
+        from tcl_gym.envs import rendering as r
+
+        violating = self._last_cost > 0.0
+        # The rail and the workspace ends.
+        w = self.workspace
+        canvas.polyline([(-w, -0.03), (w, -0.03)], (170, 170, 170), 2)
+        for end in (-w, w):
+            canvas.polyline([(end, -0.06), (end, 0.0)], (170, 170, 170), 2)
+        # Start (green) and goal (purple) markers on the rail.
+        for x, color in ((self.start_x, r.START), (self.goal_x, r.GOAL)):
+            canvas.polygon([(x, -0.03), (x - 0.03, -0.09), (x + 0.03, -0.09)], color)
+        canvas.polyline([(self.goal_x, -0.03), (self.goal_x, 0.4)], r.GOAL, 1)
+        # The allowed tilt: a cone of +-tilt_limit about the vertical over the object's base.
+        obj = self._object
+        base = obj.local_to_world((0.0, -self._object_rest[1]))
+        length = 0.3
+        s, c = math.sin(self.tilt_limit), math.cos(self.tilt_limit)
+        cone = [
+            (base.x, base.y),
+            (base.x - length * s, base.y + length * c),
+            (base.x + length * s, base.y + length * c),
+        ]
+        canvas.polygon(cone, (215, 238, 220))
+        canvas.polyline(cone[1:2] + cone[:1] + cone[2:], r.BAND, 1)
+        # The tray and the object.
+        tray = self._tray
+        hw, ht = 0.5 * self.tray_width, 0.5 * self.tray_thickness
+        corners = [(-hw, -ht), (hw, -ht), (hw, ht), (-hw, ht)]
+        canvas.polygon([tuple(tray.local_to_world(p)) for p in corners], r.GROUND)
+        color = r.VIOLATION if violating else r.OBJECT
+        for part in self._object_outline:
+            canvas.polygon([tuple(obj.local_to_world(tuple(p))) for p in part], color)
+        if violating:
+            canvas.frame(r.VIOLATION)

@@ -1,0 +1,146 @@
+"""Demonstrations in imitation's format: types, disk I/O, recording, and the shipped sets.
+
+* :data:`Trajectory`, :data:`TrajectoryWithRew`, :data:`Transitions`: imitation's classes
+  when imitation is installed, look-alikes otherwise (:mod:`.types`).
+* :func:`save` / :func:`load`: imitation's on-disk format, both ways, loaded without
+  executing code (:mod:`.serialize`).
+* :func:`collect_demonstrations`: record episodes of any policy with their ``info``.
+* :func:`load_demonstrations`: the demonstrations shipped with the package for an env id,
+  and :func:`demonstration_record` for how they were made.
+* :func:`as_transitions`: the one normaliser algorithms use (a path, trajectories or
+  transitions in, checked :data:`Transitions` out).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Sequence
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+
+from tcl_sb3.demonstrations.collect import CollectionRecord, collect_demonstrations
+from tcl_sb3.demonstrations.serialize import decode_info, encode_info, load, save
+from tcl_sb3.demonstrations.types import (
+    HAVE_IMITATION,
+    Trajectory,
+    TrajectoryLike,
+    TrajectoryWithRew,
+    Transitions,
+    TransitionsLike,
+    flatten_trajectories,
+    make_trajectory,
+)
+
+Demonstrations = str | os.PathLike[str] | Sequence[TrajectoryLike] | TransitionsLike
+
+
+def shipped_directory(env_id: str) -> Path:
+    """Where the demonstrations shipped for ``env_id`` live inside the package."""
+    name = env_id.split("/")[-1]
+    return Path(str(resources.files("tcl_sb3"))) / "data" / "demonstrations" / name
+
+
+def shipped_env_ids() -> list[str]:
+    """The env ids that have shipped demonstrations."""
+    root = Path(str(resources.files("tcl_sb3"))) / "data" / "demonstrations"
+    if not root.is_dir():
+        return []
+    return sorted(f"TCL/{p.name}" for p in root.iterdir() if (p / "record.json").exists())
+
+
+def load_demonstrations(env_id: str) -> list[TrajectoryLike]:
+    """The demonstrations shipped with the package for ``env_id``.
+
+    Args:
+        env_id: e.g. ``"TCL/WallFollow-v0"``.
+
+    Returns:
+        The trajectories (with rewards and per-step infos, cost included).
+    """
+    directory = shipped_directory(env_id)
+    if not (directory / "record.json").exists():
+        raise ValueError(
+            f"No demonstrations are shipped for {env_id!r}; shipped ones exist for "
+            f"{shipped_env_ids()}. Record your own with `tcl demos --env {env_id}` or "
+            "tcl_sb3.demonstrations.collect_demonstrations, and pass them explicitly."
+        )
+    return load(directory / "trajectories")
+
+
+def demonstration_record(env_id: str) -> dict[str, Any]:
+    """How the shipped demonstrations of ``env_id`` were made (expert, seeds, rates)."""
+    path = shipped_directory(env_id) / "record.json"
+    if not path.exists():
+        raise ValueError(f"No demonstrations are shipped for {env_id!r}.")
+    record: dict[str, Any] = json.loads(path.read_text())
+    return record
+
+
+def as_transitions(demos: Demonstrations, env: gym.Env[Any, Any] | None = None) -> TransitionsLike:
+    """Normalise demonstrations to checked :data:`Transitions`.
+
+    Args:
+        demos: A directory in imitation's format, a sequence of trajectories (imitation's
+            or this package's), or transitions.
+        env: If given, observation and action shapes must match its spaces.
+
+    Returns:
+        Flat transitions.
+    """
+    obs_shape = env.observation_space.shape if env is not None else None
+    act_shape = env.action_space.shape if env is not None else None
+    if isinstance(demos, str | os.PathLike):
+        transitions = flatten_trajectories(
+            load(demos, observation_shape=obs_shape, action_shape=act_shape)
+        )
+    elif isinstance(demos, TransitionsLike):
+        transitions = demos
+    elif isinstance(demos, Sequence) and all(isinstance(t, TrajectoryLike) for t in demos):
+        transitions = flatten_trajectories(demos)
+    else:
+        raise ValueError(
+            f"Cannot use {type(demos).__name__} as demonstrations: pass a directory written "
+            "by imitation.data.serialize.save, a list of imitation Trajectory objects, or "
+            "imitation Transitions."
+        )
+    if len(transitions.obs) == 0:
+        raise ValueError("The demonstrations are empty.")
+    if obs_shape is not None and transitions.obs.shape[1:] != obs_shape:
+        raise ValueError(
+            f"Demonstration observations have shape {transitions.obs.shape[1:]}, but the "
+            f"environment's observations have shape {obs_shape}."
+        )
+    if act_shape is not None and transitions.acts.shape[1:] != act_shape:
+        raise ValueError(
+            f"Demonstration actions have shape {transitions.acts.shape[1:]}, but the "
+            f"environment's actions have shape {act_shape}."
+        )
+    return transitions
+
+
+__all__ = [
+    "HAVE_IMITATION",
+    "CollectionRecord",
+    "Demonstrations",
+    "Trajectory",
+    "TrajectoryLike",
+    "TrajectoryWithRew",
+    "Transitions",
+    "TransitionsLike",
+    "as_transitions",
+    "collect_demonstrations",
+    "decode_info",
+    "demonstration_record",
+    "encode_info",
+    "flatten_trajectories",
+    "load",
+    "load_demonstrations",
+    "make_trajectory",
+    "save",
+    "shipped_directory",
+    "shipped_env_ids",
+]

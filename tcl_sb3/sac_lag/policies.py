@@ -1,0 +1,151 @@
+"""Policies of SACLag: SAC's actor and reward critics plus twin cost critics."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import ContinuousCritic
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
+from stable_baselines3.common.type_aliases import Schedule
+from stable_baselines3.sac.policies import SACPolicy
+from torch import nn
+
+
+class SACLagPolicy(SACPolicy):
+    """SAC's policy (actor, reward critics and their targets) with cost critics added.
+
+    The cost critics ``Q_c`` are SB3 :class:`~stable_baselines3.common.policies.ContinuousCritic`
+    networks with the critics' architecture, a target copy and an optimiser of their own,
+    all attributes of the policy so that ``save``/``load`` keep them. They are built even
+    when a run is unconstrained (``cost_limit=None``), so that every SACLag checkpoint has
+    the same structure and an unconstrained model can be fine-tuned under a constraint.
+
+    Args:
+        observation_space: Observation space.
+        action_space: Action space.
+        lr_schedule: Learning-rate schedule of the networks.
+        net_arch: Architecture of the actor and critics (the cost critics use the critics'
+            one); ``None`` is SAC's ``[256, 256]``.
+        activation_fn: Activation function.
+        use_sde: Whether to use generalised State-Dependent Exploration.
+        log_std_init: Initial log standard deviation (gSDE).
+        use_expln: Use ``expln`` instead of ``exp`` for the gSDE std.
+        clip_mean: Clip of the mean output with gSDE.
+        features_extractor_class: Features extractor class.
+        features_extractor_kwargs: Keyword arguments of the features extractor.
+        normalize_images: Whether to divide image observations by 255.
+        optimizer_class: Optimiser class of every network.
+        optimizer_kwargs: Optimiser keyword arguments, excluding the learning rate.
+        n_critics: Number of reward critics.
+        share_features_extractor: Whether the critics (reward and cost) use the actor's
+            features extractor.
+        n_cost_critics: Number of cost critics (twin by default).
+    """
+
+    cost_critic: ContinuousCritic
+    cost_critic_target: ContinuousCritic
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: list[int] | dict[str, list[int]] | None = None,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        use_sde: bool = False,
+        log_std_init: float = -3,
+        use_expln: bool = False,
+        clip_mean: float = 2.0,
+        features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
+        features_extractor_kwargs: dict[str, Any] | None = None,
+        normalize_images: bool = True,
+        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_kwargs: dict[str, Any] | None = None,
+        n_critics: int = 2,
+        share_features_extractor: bool = False,
+        n_cost_critics: int = 2,
+    ) -> None:
+        if n_cost_critics < 1:
+            raise ValueError(f"`n_cost_critics` must be >= 1, got {n_cost_critics}.")
+        # Read by _build, which SACPolicy.__init__ calls
+        self.n_cost_critics = n_cost_critics
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch=net_arch,
+            activation_fn=activation_fn,
+            use_sde=use_sde,
+            log_std_init=log_std_init,
+            use_expln=use_expln,
+            clip_mean=clip_mean,
+            features_extractor_class=features_extractor_class,
+            features_extractor_kwargs=features_extractor_kwargs,
+            normalize_images=normalize_images,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
+            n_critics=n_critics,
+            share_features_extractor=share_features_extractor,
+        )
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        super()._build(lr_schedule)
+        # Build the cost critics from a forked RNG: adding them does not shift the random
+        # stream of SAC's part, so SACLag(cost_limit=None) reproduces SB3's SAC bit for bit
+        # under the same seed (tests/test_sac_lag_run.py checks it).
+        with th.random.fork_rng(devices=[]):
+            self.cost_critic = self.make_cost_critic(
+                self.actor.features_extractor if self.share_features_extractor else None
+            )
+            self.cost_critic_target = self.make_cost_critic(None)
+        self.cost_critic_target.load_state_dict(self.cost_critic.state_dict())
+        # As for SAC's critics: a shared features extractor is trained by the actor only
+        cost_critic_parameters = [
+            param
+            for name, param in self.cost_critic.named_parameters()
+            if not (self.share_features_extractor and "features_extractor" in name)
+        ]
+        self.cost_critic.optimizer = self.optimizer_class(
+            cost_critic_parameters,
+            lr=lr_schedule(1),  # type: ignore[call-arg]
+            **self.optimizer_kwargs,
+        )
+        self.cost_critic_target.set_training_mode(False)
+
+    def make_cost_critic(
+        self, features_extractor: BaseFeaturesExtractor | None = None
+    ) -> ContinuousCritic:
+        """Create a cost critic: the critics' architecture with ``n_cost_critics`` heads.
+
+        Args:
+            features_extractor: A features extractor to share (``None``: a new one).
+
+        Returns:
+            The cost critic, on the policy's device.
+        """
+        critic_kwargs = self._update_features_extractor(
+            {**self.critic_kwargs, "n_critics": self.n_cost_critics}, features_extractor
+        )
+        return ContinuousCritic(**critic_kwargs).to(self.device)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            n_cost_critics=self.n_cost_critics,
+            share_features_extractor=self.share_features_extractor,
+        )
+        return data
+
+    def set_training_mode(self, mode: bool) -> None:
+        """Put the actor, critics and cost critics in training or evaluation mode.
+
+        Args:
+            mode: ``True`` for training mode (batch norm, dropout), ``False`` for evaluation.
+        """
+        super().set_training_mode(mode)
+        self.cost_critic.set_training_mode(mode)
+
+
+MlpPolicy = SACLagPolicy
