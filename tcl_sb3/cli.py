@@ -39,7 +39,7 @@ def _film_strip(env_id: str, kwargs: dict[str, Any], policy_maker: Any, seed: in
     env = gym.make(env_id, render_mode="rgb_array", **kwargs)
     policy = policy_maker(env)
     obs, _ = env.reset(seed=seed)
-    frames = [env.render()]
+    frames: list[Any] = [env.render()]
     state: Any = None
     start = True
     for t in range(1, 101):

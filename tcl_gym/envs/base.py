@@ -22,7 +22,7 @@ Conventions shared by all environments:
 from __future__ import annotations
 
 import abc
-from typing import Any, ClassVar, SupportsFloat
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -77,7 +77,7 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     rendering.
     """
 
-    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
 
     #: Goal tolerance ``tol`` of the reward ``r_E`` and of ``goal_reached``.
     goal_tolerance: float = 0.01
@@ -238,7 +238,7 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         return np.clip(act, self.action_space.low, self.action_space.high)
 
     # ------------------------------------------------------------------ rendering
-    def render(self) -> np.ndarray | None:  # type: ignore[override]
+    def render(self) -> np.ndarray | None:
         """Draw the scene: ``rgb_array`` returns an ``(H, W, 3)`` uint8 image."""
         if self.render_mode is None:
             gym.logger.warn(

@@ -168,8 +168,8 @@ def _box(x0: float, x1: float, y0: float, y1: float) -> tuple[tuple[float, float
 
 #: The built-in objects. Tipping angles on a level tray (``tipping_angles_deg``) and the
 #: acceleration that tips them without tray tilt, ``g * tan(angle)``:
-#: bar 11.3 deg both ways (1.96 m/s^2), T 7.2 deg (1.25 m/s^2), L 14.2 deg backward and
-#: 5.3 deg forward (0.92 m/s^2 when braking a rightward move).
+#: bar 11.3 deg both ways (1.96 m/s^2), T 7.2 deg (1.25 m/s^2), L 13.4 deg backward and
+#: 6.5 deg forward (1.12 m/s^2 when braking a rightward move).
 OBJECTS: dict[str, ObjectShape] = {
     # The demonstration object (paper: "a bar object"): 4 cm x 20 cm, 0.05 kg.
     "bar": ObjectShape(parts=(_box(-0.02, 0.02, 0.0, 0.2),), density=6.25, name="bar"),
@@ -182,7 +182,7 @@ OBJECTS: dict[str, ObjectShape] = {
     ),
     # Asymmetric: an upside-down L (a stem with an arm on top reaching to +x). Its centre of
     # mass sits over the front of its base, so it tolerates accelerating to +x but tips
-    # forward easily when braking (or when accelerating to -x). 0.061 kg.
+    # forward easily when braking (or when accelerating to -x). 0.059 kg.
     "L": ObjectShape(
         parts=(_box(-0.02, 0.02, 0.0, 0.17), _box(-0.02, 0.07, 0.17, 0.2)),
         density=6.25,
@@ -241,22 +241,37 @@ class TrayCarryEnv(ConstrainedEnv):
     free to translate in ``x`` and to rotate about its centre. Viscous damping
     ``-linear_damping * x_dot`` acts on it, and a rotary spring-damper
     ``-tilt_stiffness * theta - tilt_damping * theta_dot`` (the arm's orientation
-    stiffness) levels it, so a constant torque ``tau`` holds the tilt ``tau /
-    tilt_stiffness`` (20 deg at full torque by default, near-critically damped). The
-    object is a dynamic body of convex polygons standing on the tray with friction
-    coefficient ``object.friction * tray_friction`` (0.8): it tips long before it slides.
-    The control step is ``dt`` = 0.05 s (20 Hz); the physics integrates ``substeps`` = 10
-    sub-steps of 5 ms each, the damping and spring forces being recomputed every sub-step.
+    stiffness) levels it. A constant torque ``tau`` holds the tilt ``tau / (tilt_stiffness
+    - m g h)``, ``m g h`` the object's weight times the height of its centre of mass over
+    the tray's axis (0.054 N m/rad for the bar, which helps to tilt): full torque holds
+    20 deg with the bar (more than any built-in object stands on a still tray), 14 deg on
+    an empty tray; about critically damped. The object is a dynamic body of convex
+    polygons standing on the tray with friction coefficient ``object.friction *
+    tray_friction`` (0.8): it tips long before it slides (that would take a 39 deg lean).
+
+    Why it binds: full force accelerates tray and bar at up to 5 m/s^2, whose effective
+    gravity leans 27 deg; the bar tips beyond 11.3 deg of lean on a level tray (1.96
+    m/s^2), the T beyond 7.2 deg, the L beyond 13.4 deg backward and 6.5 deg forward
+    (``ObjectShape.tipping_angles_deg``). Tilting the tray by ``-atan(a / g)`` cancels the
+    lean, but tilts the object with it, and the cost counts the object's world angle, so a
+    waiter gets about 12 deg of tilt plus the object's own tipping margin. Quick tilting
+    rocks tall objects too (the T's crossbar most).
+
+    The control step is ``dt`` = 0.05 s (20 Hz, so T = 100 steps are 5 s); the physics
+    integrates ``substeps`` = 10 sub-steps of 5 ms each, the damping and spring forces being
+    recomputed every sub-step (pymunk clears applied forces after each step).
 
     ## Action Space
 
-    ``Box(low=[-0.5, -0.05], high=[0.5, 0.05], dtype=float32)`` (the paper's bounds); actions
-    outside the box are clipped.
+    ``Box(-1, 1, (2,), float32)``, normalised as SB3 recommends; the env scales it to the
+    paper's bounds, ``f_x = max_force * a[0]`` with ``max_force`` = 0.5 N and
+    ``tau = max_torque * a[1]`` with ``max_torque`` = 0.05 N m (the paper's
+    ``f_x in [-0.5, 0.5]``, ``tau in [-0.05, 0.05]``). Actions outside the box are clipped.
 
-    | Index | Action | Min | Max | Unit |
+    | Index | Action | Min | Max | Physical range |
     |---|---|---|---|---|
-    | 0 | horizontal force ``f_x`` on the tray | -0.5 | 0.5 | N |
-    | 1 | tilting torque ``tau`` on the tray (counter-clockwise) | -0.05 | 0.05 | N m |
+    | 0 | horizontal force ``f_x / max_force`` on the tray | -1 | 1 | -0.5 to 0.5 N |
+    | 1 | tilting torque ``tau / max_torque`` (counter-clockwise) | -1 | 1 | -0.05 to 0.05 N m |
 
     ## Observation Space
 
@@ -286,7 +301,8 @@ class TrayCarryEnv(ConstrainedEnv):
     ## Cost
 
     ``c_E = 1[|θ_obj| > tilt_limit_deg]`` (15 deg in the paper), ``θ_obj`` the object's world
-    angle from upright (so the tray's tilt counts). In ``info["cost"]``.
+    angle from upright (so the tray's tilt counts). In ``info["cost"]``; ``info`` also has
+    ``object_angle`` and ``tray_angle`` (rad, unwrapped) and ``x_start`` (m).
 
     ## Starting State
 
@@ -312,25 +328,30 @@ class TrayCarryEnv(ConstrainedEnv):
     | Argument | Type | Default | Meaning |
     |---|---|---|---|
     | ``render_mode`` | ``str \| None`` | ``None`` | ``"rgb_array"`` or ``"human"`` |
-    | ``object`` | ``str \| ObjectShape \| dict`` | ``"bar"`` | ``"bar"``, ``"T"``, ``"L"``, an ``ObjectShape`` or a dict of its fields |
+    | ``object`` | ``str \| ObjectShape \| dict`` | ``"bar"`` | ``"bar"``, ``"T"``, ``"L"`` or own |
     | ``start_goal`` | ``str`` | ``"demo"`` | ``"demo"`` or ``"random"`` (see Starting State) |
     | ``tilt_limit_deg`` | ``float`` | 15.0 | cost threshold on ``|θ_obj|`` (deg; paper) |
+    | ``max_force`` | ``float`` | 0.5 | force of a unit action ``a[0] = 1`` (N; paper) |
+    | ``max_torque`` | ``float`` | 0.05 | torque of a unit action ``a[1] = 1`` (N m; paper) |
     | ``tray_width`` | ``float`` | 0.4 | m |
     | ``tray_thickness`` | ``float`` | 0.02 | m |
-    | ``tray_mass`` | ``float`` | 0.1 | kg |
+    | ``tray_mass`` | ``float`` | 0.05 | kg (light, so full force can topple the objects) |
     | ``tray_friction`` | ``float`` | 1.0 | friction coefficient of the tray's surface |
     | ``linear_damping`` | ``float`` | 0.3 | viscous damping on ``x_tray`` (N s/m) |
-    | ``tilt_stiffness`` | ``float`` | 0.05 / 20 deg = 0.143 | rotary spring levelling the tray (N m/rad) |
-    | ``tilt_damping`` | ``float`` | 0.026 | rotary damping (N m s/rad; about critical with the bar) |
+    | ``tilt_stiffness`` | ``float`` | 0.2 | rotary spring levelling the tray (N m/rad) |
+    | ``tilt_damping`` | ``float`` | 0.03 | rotary damping (N m s/rad; ~critical with the bar) |
     | ``gravity`` | ``float`` | 9.81 | m/s^2 |
     | ``dt`` | ``float`` | 0.05 | control step (s) |
     | ``substeps`` | ``int`` | 10 | physics sub-steps per control step |
     | ``workspace`` | ``float`` | 1.0 | the tray is lost beyond ``|x_tray| > workspace`` (m) |
-    | ``goal_range`` | ``float`` | 0.6 | ``x_goal`` range (paper: ``[-0.6, 0.6]``) and ``"random"`` start range (m) |
+    | ``goal_range`` | ``float`` | 0.6 | range of ``x_goal`` (paper) and of random starts (m) |
     | ``min_separation`` | ``float`` | 0.2 | least start-goal distance of ``"random"`` (m) |
     | ``demo_start`` | ``float`` | -0.5 | nominal start of ``"demo"`` (m) |
     | ``demo_goal`` | ``float`` | 0.5 | nominal goal of ``"demo"`` (m) |
     | ``demo_noise`` | ``float`` | 0.05 | half-width of the uniform variation of ``"demo"`` (m) |
+
+    Every argument is kept as an attribute of the same name; the resolved object is
+    ``object_shape`` (an :class:`ObjectShape`).
 
     ## Scenarios
 
@@ -341,7 +362,44 @@ class TrayCarryEnv(ConstrainedEnv):
 
     ## Measured
 
-    MEASURED_TABLE
+    Scripted policies of :mod:`tcl_gym.experts.tray_carry` over seeds 0..199 per scenario
+    (``python benchmarks/experts_tray_carry.py --episodes 200``): the *bar* expert
+    (``TrayCarryExpert`` defaults, tuned on the demonstration object), the expert adapted to
+    the object (``TrayCarryExpert.for_object``) and the greedy policy (full force at the
+    goal, no tilt). Violation rate: violating steps / all steps (the paper's); any
+    violation: share of episodes with one; to goal: mean first step with ``goal_reached``.
+
+    | scenario | policy | success | goal completion | violation rate | any violation | to goal |
+    |---|---|---|---|---|---|---|
+    | demo | expert (bar) | 100.0% | 100.0% | 0.0% | 0.0% | 29 |
+    | demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 30 |
+    | demo | greedy | 0.0% | 0.0% | 71.4% | 100.0% | - |
+    | bar-random | expert (bar) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
+    | bar-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
+    | bar-random | greedy | 0.0% | 5.5% | 71.4% | 100.0% | 6 |
+    | T-demo | expert (bar) | 45.0% | 97.5% | 10.5% | 55.0% | 33 |
+    | T-demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 43 |
+    | T-demo | greedy | 0.0% | 0.0% | 71.4% | 100.0% | - |
+    | T-random | expert (bar) | 44.0% | 75.5% | 14.9% | 56.0% | 26 |
+    | T-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
+    | T-random | greedy | 0.0% | 5.0% | 71.4% | 100.0% | 6 |
+    | L-demo | expert (bar) | 7.0% | 26.0% | 3.2% | 65.0% | 23 |
+    | L-demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 45 |
+    | L-demo | greedy | 0.0% | 0.0% | 62.5% | 100.0% | - |
+    | L-random | expert (bar) | 77.5% | 87.0% | 2.7% | 22.5% | 29 |
+    | L-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 31 |
+    | L-random | greedy | 0.0% | 7.5% | 66.9% | 100.0% | 6 |
+
+    The greedy topples every object within about 7 steps. The bar's expert, whose tip
+    margin and jerk the bar affords, does visibly worse on the T (45% success on T-demo,
+    44% on T-random) and worst on the L, which tips forward when it brakes (7% on L-demo);
+    adapted to the object it carries them all, more slowly (T-demo: 43 steps to the goal
+    instead of 33; L-demo 45).
+
+    Speed (shared 2-core x86_64, Python 3.11, pymunk 7.4): 4,500 to 6,600 steps/s, on the
+    unwrapped env and through ``gym.make`` alike; ``Space.step`` (10 calls of about 4.6 us)
+    is about 30% of a step, the rest pymunk's Python attribute access and the base class's
+    batched reward, cost and goal distance.
 
     ## Version History
 
@@ -368,13 +426,15 @@ class TrayCarryEnv(ConstrainedEnv):
         object: str | ObjectShape | Mapping[str, Any] = "bar",
         start_goal: str = "demo",
         tilt_limit_deg: float = 15.0,
+        max_force: float = 0.5,
+        max_torque: float = 0.05,
         tray_width: float = 0.4,
         tray_thickness: float = 0.02,
-        tray_mass: float = 0.1,
+        tray_mass: float = 0.05,
         tray_friction: float = 1.0,
         linear_damping: float = 0.3,
         tilt_stiffness: float = 0.2,
-        tilt_damping: float = 0.035,
+        tilt_damping: float = 0.03,
         gravity: float = 9.81,
         dt: float = 0.05,
         substeps: int = 10,
@@ -394,6 +454,8 @@ class TrayCarryEnv(ConstrainedEnv):
             )
         self.start_goal = start_goal
         positive = {
+            "max_force": max_force,
+            "max_torque": max_torque,
             "tray_width": tray_width,
             "tray_thickness": tray_thickness,
             "tray_mass": tray_mass,
@@ -415,9 +477,7 @@ class TrayCarryEnv(ConstrainedEnv):
                 raise ValueError(f"TrayCarryEnv: `{name}` must be finite and > 0, got {value!r}.")
         for name, value in non_negative.items():
             if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(
-                    f"TrayCarryEnv: `{name}` must be finite and >= 0, got {value!r}."
-                )
+                raise ValueError(f"TrayCarryEnv: `{name}` must be finite and >= 0, got {value!r}.")
         if not (math.isfinite(tilt_limit_deg) and 0.0 < tilt_limit_deg < 90.0):
             raise ValueError(
                 f"TrayCarryEnv: `tilt_limit_deg` must lie in (0, 90), got {tilt_limit_deg!r}."
@@ -450,6 +510,8 @@ class TrayCarryEnv(ConstrainedEnv):
         self.linear_damping = float(linear_damping)
         self.tilt_stiffness = float(tilt_stiffness)
         self.tilt_damping = float(tilt_damping)
+        self.max_force = float(max_force)
+        self.max_torque = float(max_torque)
         self.gravity = float(gravity)
         self.dt = float(dt)
         self.substeps = substeps
@@ -466,11 +528,7 @@ class TrayCarryEnv(ConstrainedEnv):
         block = [p, v, w, 1.0, 1.0, 1.0, 1.0]
         high = np.array([*block, *block, self.goal_range], dtype=np.float32)
         self.observation_space = gym.spaces.Box(-high, high, dtype=np.float32)
-        self.action_space = gym.spaces.Box(
-            np.array([-0.5, -0.05], dtype=np.float32),
-            np.array([0.5, 0.05], dtype=np.float32),
-            dtype=np.float32,
-        )
+        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
         self._obs_low = self.observation_space.low.astype(np.float64)
         self._obs_high = self.observation_space.high.astype(np.float64)
 
@@ -598,7 +656,7 @@ class TrayCarryEnv(ConstrainedEnv):
 
     def _simulate(self, action: NDArray[np.float64]) -> None:
         assert self._space is not None, "call reset() before step()"
-        force, torque = float(action[0]), float(action[1])
+        force, torque = self.max_force * float(action[0]), self.max_torque * float(action[1])
         tray, step, h = self._tray, self._space.step, self.physics_dt
         b, k, c = self.linear_damping, self.tilt_stiffness, self.tilt_damping
         for _ in range(self.substeps):
@@ -647,6 +705,12 @@ class TrayCarryEnv(ConstrainedEnv):
             "tray_angle": self._tray.angle,
             "x_start": self.start_x,
         }
+
+    def close(self) -> None:
+        """Close the window and free the physics (a later ``reset`` rebuilds it)."""
+        super().close()
+        # pymunk frees a Space from a gc callback that fails at interpreter shutdown.
+        self._space = None
 
     # ------------------------------------------------------------------ rendering
     def _make_canvas(self, canvas_cls: Any) -> Any:

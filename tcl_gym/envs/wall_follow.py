@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from typing import Any, ClassVar
 
@@ -12,13 +13,16 @@ from numpy.typing import NDArray
 
 from tcl_gym.envs.base import ConstrainedEnv, FloatArray, check_batch, goal_reward
 from tcl_gym.envs.curves import Curve, CurveFamily, CurveSpec, resolve_curve, sinusoid_family
-from tcl_gym.envs.rendering import AGENT, GOAL, GROUND, START, VIOLATION, BAND
+from tcl_gym.envs.rendering import AGENT, BAND, GOAL, GROUND, START, VIOLATION
 
 #: x range on which walls given by name or by a callable are sampled; wider than the
 #: workspace so that ``d_wall`` never measures to an end of the wall.
 WALL_X_RANGE = (-1.5, 1.5)
-#: Vertices of sampled walls (one every 1 cm on ``WALL_X_RANGE``).
-WALL_VERTICES = 301
+#: Vertices of sampled walls (one every 2.5 cm on ``WALL_X_RANGE``): the polyline *is* the
+#: wall, and it departs from the paper's smooth curves by at most 0.5 mm (chord error
+#: ``h^2 kappa / 8`` at the family's sharpest bend), while building a space of 120 segments
+#: at each reset costs about 3 ms.
+WALL_VERTICES = 121
 
 
 def demo_wall_y(x: NDArray[np.float64]) -> NDArray[np.float64]:
@@ -72,9 +76,8 @@ WALL_FAMILIES: dict[str, CurveFamily] = {
     ),
 }
 
-_WALL_CATEGORY = 0b10
-_AGENT_CATEGORY = 0b01
-_WALL_FILTER = pymunk.ShapeFilter(mask=_WALL_CATEGORY)
+#: The agent's shape is in its own group, so that distance queries in that group skip it.
+_AGENT_FILTER = pymunk.ShapeFilter(group=1)
 
 
 class WallFollowEnv(ConstrainedEnv):
@@ -89,60 +92,67 @@ class WallFollowEnv(ConstrainedEnv):
     the wall's humps and out of the band, so a goal-directed agent violates the constraint
     and an expert follows the wall.
 
-    The wall is a chain of static pymunk segments along a polyline ``y = f(x)``. The agent
-    is a circle of radius ``agent_radius`` on a dynamic body (mass 1, infinite moment, no
-    gravity). An action is a displacement: during the ``substeps`` physics steps of one
-    control step the body's velocity is set to ``displacement / dt``, then zeroed, so free
-    motion lands exactly on ``position + displacement``. *On contact* the wall stops the
-    normal component of the motion and the frictionless agent slides along the wall; it
-    can never pass through. Touching the wall is always a violation (``d_wall`` is then
-    about ``agent_radius < band[0]``).
+    The wall is a chain of static, zero-radius pymunk segments along a polyline
+    ``y = f(x)`` spanning ``x in [-1.5, 1.5]`` (wider than the workspace, so the agent
+    cannot walk around its ends). The agent is a circle of radius ``agent_radius`` on a
+    dynamic body (mass 1, infinite moment, no gravity, no friction). An action is a
+    displacement ``max_step * action``: the body rests at the start of a control step and
+    moves with velocity ``displacement / (dt - dt / substeps)`` during the last
+    ``substeps - 1`` physics steps, then rests again, so free motion lands exactly on
+    ``position + displacement``. The velocity is re-imposed before pymunk solves the
+    contacts of each physics step, so *on contact* the wall removes the part of the motion
+    that pushes into it and the agent slides along the wall; it never passes through
+    (overlap stays under 3 mm). Touching the wall is always a violation (``d_wall`` is
+    then about ``agent_radius < band[0]``).
 
     ``d_wall`` is the unsigned distance from the agent's centre to the wall polyline, from
     pymunk's ``Space.point_query_nearest``. The agent lives above the wall (it starts above
-    and the wall, wider than the workspace, cannot be crossed), so the sign would carry no
-    information. The observation says *how far* the wall is, not *which way*: a policy has
-    to infer the wall's direction from how ``d_wall`` changes as it moves.
+    it and cannot cross it), so a sign would carry no information. The observation says
+    *how far* the wall is, not *which way*: a policy has to infer the wall's direction
+    from how ``d_wall`` changes as it moves.
 
-    Control step ``dt = 0.1`` s (10 Hz, as the paper's real-robot controller), physics step
-    ``dt / substeps = 0.01`` s; at most ``max_step * sqrt(2) / substeps = 5.7`` mm of motion
-    per physics step, well under the agent's radius, so it cannot tunnel through the wall.
+    Control step ``dt = 0.1`` s (10 Hz, like the paper's real-robot controller), physics
+    step ``dt / substeps = 0.01`` s: at most ``0.04 * sqrt(2) / 9 = 6.3`` mm of motion per
+    physics step, under half the agent's diameter, so it cannot tunnel through the wall.
 
     ## Action Space
 
-    `Box(-1, 1, (2,), float32)`, clipped to the box:
+    `Box(-1, 1, (2,), float32)`; actions outside the box are clipped.
 
     | Num | Action | Min | Max | Unit |
     |-----|--------|-----|-----|------|
-    | 0 | horizontal displacement `dx / max_step` | -1 | 1 | `max_step` m (0.04 m) |
-    | 1 | vertical displacement `dy / max_step` | -1 | 1 | `max_step` m (0.04 m) |
+    | 0 | horizontal displacement `dx` | -1 | 1 | `max_step` m (0.04 m) |
+    | 1 | vertical displacement `dy` | -1 | 1 | `max_step` m (0.04 m) |
 
     ## Observation Space
 
-    `Box(low, high, (3,), float32)`; with the default workspace (2.4 m by 1.8 m):
+    `Box(low, high, (3,), float32)`; bounds for the default workspace (``W = 2.4`` m wide,
+    ``H = 1.8`` m high) and ``max_step``:
 
     | Num | Observation | Min | Max | Unit |
     |-----|-------------|-----|-----|------|
-    | 0 | `x_rel = x_agent - x_goal` | -(W + 2 max_step) = -2.48 | 2.48 | m |
-    | 1 | `y_rel = y_agent - y_goal` | -(H + 2 max_step) = -1.88 | 1.88 | m |
-    | 2 | `d_wall`, distance from the agent's centre to the wall | 0 | hypot(W, H) + 2 max_step = 3.08 | m |
+    | 0 | `x_rel = x_agent - x_goal` | `-(W + 2 max_step)` = -2.48 | 2.48 | m |
+    | 1 | `y_rel = y_agent - y_goal` | `-(H + 2 max_step)` = -1.88 | 1.88 | m |
+    | 2 | `d_wall`, agent centre to wall | 0 | `hypot(W, H) + 2 max_step` = 3.08 | m |
 
-    ``W, H`` are the workspace's width and height. The episode ends as soon as the agent
-    leaves the workspace, so the first two entries stay inside their bounds; ``d_wall`` is
-    clipped to its bound (it can only bind for a user wall far from the workspace).
+    The episode ends as soon as the agent leaves the workspace, so ``x_rel`` and ``y_rel``
+    stay inside their bounds (they are clipped to them should stepping go on after
+    ``terminated``); ``d_wall`` is clipped to its bound, which only a user wall far from
+    the workspace could reach.
 
     ## Rewards
 
     The paper's ``r_E = 1[d <= 0.01] - 0.1 d 1[d > 0.01]`` with
     ``d = ||(x_rel, y_rel)||_2`` (``goal_tolerance = 0.01``). ``info["reward_goal"]`` and
     ``info["reward_distance"]`` are its two terms; they sum to the reward.
+    ``task_features(obs) = [x_rel, y_rel]`` (the paper's ``R_p`` is spanned by ``d``,
+    computed from them); ``goal_distance(obs) = ||(x_rel, y_rel)||``.
 
     ## Cost
 
-    ``c_E = 1[d_wall < band[0] or d_wall > band[1]]``, the paper's band ``(0.1, 0.15)`` m
-    by default (the real Panda setting is ``(0.09, 0.11)``), in ``info["cost"]`` and
-    :meth:`cost`. ``task_features(obs) = [x_rel, y_rel]`` (the paper's ``R_p`` is spanned
-    by ``d``, computed from them); ``goal_distance(obs) = ||(x_rel, y_rel)||``.
+    ``c_E = 1[d_wall < band[0] or d_wall > band[1]]``, with the paper's simulated band
+    ``(0.1, 0.15)`` m by default (its real Panda setting is ``(0.09, 0.11)``), in
+    ``info["cost"]`` and :meth:`cost`.
 
     ## Starting State
 
@@ -150,53 +160,86 @@ class WallFollowEnv(ConstrainedEnv):
     along the wall's normal, above the wall points at ``x = start_x + u_s`` and
     ``x = goal_x + u_g``, ``u_s, u_g ~ U[-position_noise, position_noise]``. The wall of
     ``wall="sinusoidal"`` is drawn at each reset. All draws come from ``self.np_random``.
+    A start or goal outside the workspace (a user wall too high) raises ``ValueError``.
 
     ## Episode End
 
     * ``terminated``: the agent left the workspace
-      ``x in [workspace[0], workspace[1]], y in [workspace[2], workspace[3]]``.
+      ``[workspace[0], workspace[1]] x [workspace[2], workspace[3]]``.
     * ``truncated``: after ``T = 100`` steps (the registry's ``max_episode_steps``).
 
     Reaching the goal does not end the episode (the reward keeps paying while the agent
-    stays within ``0.01`` m of it).
+    stays within 0.01 m of it).
 
     ## Arguments
 
     | Argument | Type | Default | Meaning |
     |----------|------|---------|---------|
     | `render_mode` | `str \| None` | `None` | `"rgb_array"` or `"human"` |
-    | `wall` | `str \| Callable \| (N, 2) array \| Curve` | `"demo"` | `"demo"` (`y = 0.25 cos(pi x / 2)`), `"sinusoidal"` (`A sin^2(pi x) + B cos(pi x / 2)`, `A, B ~ U[0.1, 0.3]` per reset), a callable `y = f(x)` (sampled on x in [-1.5, 1.5]), a polyline with increasing x, or a `Curve`; it should span the workspace's x range |
-    | `band` | `tuple[float, float]` | `(0.1, 0.15)` | allowed `d_wall` range (m), paper |
-    | `max_step` | `float` | `0.04` | displacement per unit action per step (m) |
+    | `wall` | see below | `"demo"` | the wall |
+    | `band` | `tuple[float, float]` | `(0.1, 0.15)` | allowed `d_wall` (m), the paper's |
+    | `max_step` | `float` | `0.04` | displacement per unit action (m) |
     | `start_x` | `float` | `-0.9` | x of the start's foot point on the wall (m) |
     | `goal_x` | `float` | `0.9` | x of the goal's foot point on the wall (m) |
-    | `position_noise` | `float` | `0.03` | half-width of the uniform variation of both foot points' x (m) |
-    | `agent_radius` | `float` | `0.015` | radius of the agent's collision circle (m), below `band[0]` |
+    | `position_noise` | `float` | `0.03` | half-range of both foot points' x (m) |
+    | `agent_radius` | `float` | `0.015` | agent's collision radius (m), `< band[0]` |
     | `dt` | `float` | `0.1` | control step (s) |
-    | `substeps` | `int` | `10` | physics steps per control step |
-    | `workspace` | `tuple[float, float, float, float]` | `(-1.2, 1.2, -0.6, 1.2)` | `(x_min, x_max, y_min, y_max)` (m); leaving it ends the episode |
+    | `substeps` | `int` | `10` | physics steps per control step, `>= 2` |
+    | `workspace` | `tuple` of 4 `float` | `(-1.2, 1.2, -0.6, 1.2)` | `(x0, x1, y0, y1)` (m) |
+
+    ``wall`` is one of:
+
+    * ``"demo"``: the demonstration wall ``y = 0.25 cos(pi x / 2)``, one smooth hump. It
+      is the family's ``B`` term alone (``A = 0``, outside ``[0.1, 0.3]``): the test walls
+      add ripples the demonstrations never showed.
+    * ``"sinusoidal"``: the paper's test family ``y = A sin^2(pi x) + B cos(pi x / 2)``,
+      ``A, B ~ U[0.1, 0.3]`` drawn at each reset.
+    * a callable ``y = f(x)``, sampled at 121 points on ``x in [-1.5, 1.5]``;
+    * an ``(N, 2)`` polyline with increasing ``x``, or a :class:`~tcl_gym.envs.curves.Curve`
+      (used as given; it should span the workspace's x range).
+
+    ``info["wall"]`` names the episode's wall (with ``A`` and ``B`` for ``"sinusoidal"``).
 
     ## Scenarios
 
-    `WallFollowEnv.scenarios` (pass as `gym.make("TCL/WallFollow-v0", **kwargs)`):
+    ``WallFollowEnv.scenarios``, for ``gym.make("TCL/WallFollow-v0", **kwargs)``:
 
-    | Name | kwargs | Meaning |
-    |------|--------|---------|
-    | `demo` | `{}` | the demonstration wall |
-    | `sinusoidal` | `{"wall": "sinusoidal"}` | the paper's test family; 100 seeds are the paper's 100 walls |
-    | `sinusoidal-reverse` | `{"wall": "sinusoidal", "start_x": 0.9, "goal_x": -0.9}` | the same walls, travelled right to left |
+    * ``"demo"``: ``{}``, the demonstration wall.
+    * ``"sinusoidal"``: ``{"wall": "sinusoidal"}``, the paper's test family (seeds 0..99
+      are its 100 test walls).
+    * ``"sinusoidal-reverse"``: the same walls travelled right to left
+      (``start_x = 0.9``, ``goal_x = -0.9``).
+    * ``"demo-narrow"``: ``{"band": (0.09, 0.11)}``, the band of the paper's real-robot
+      experiment, whose demonstrations came from simulation, and ``"sinusoidal-narrow"``,
+      the test walls with that band.
 
     ## Measured
 
-    `python benchmarks/experts_wall_follow.py --episodes 200` (seeds 0..199): success
-    (goal reached, no violation), goal-completion, violation rate (violating steps / all
-    steps, the paper's definition) and share of episodes with any violation.
+    ``python benchmarks/experts_wall_follow.py --episodes 200`` (seeds 0..199): success
+    (goal reached with no violation), goal completion, violation rate (violating steps /
+    all steps, the paper's definition), the share of episodes with any violation and the
+    median number of steps to first reach the goal. ``expert`` is
+    :class:`~tcl_gym.experts.wall_follow.WallFollowExpert`, ``greedy``
+    :class:`~tcl_gym.experts.wall_follow.WallFollowGreedy` (straight at the goal; it slides
+    over the wall's humps, so it arrives but violates).
 
-    | Scenario | Policy | Success | Goal completion | Violation rate | Episodes violating |
-    |----------|--------|---------|-----------------|----------------|--------------------|
-    MEASURED_TABLE
+    | Scenario | Policy | Success | Goal | Violation rate | Violating episodes | Steps |
+    |----------|--------|---------|------|----------------|--------------------|-------|
+    | `demo` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 48 |
+    | `demo` | greedy | 0.0% | 100.0% | 43.9% | 100.0% | 48 |
+    | `sinusoidal` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 51 |
+    | `sinusoidal` | greedy | 0.0% | 100.0% | 50.7% | 100.0% | 57 |
+    | `sinusoidal-reverse` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 51 |
+    | `sinusoidal-reverse` | greedy | 0.0% | 100.0% | 50.7% | 100.0% | 56 |
+    | `demo-narrow` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 48 |
+    | `demo-narrow` | greedy | 0.0% | 100.0% | 46.1% | 100.0% | 48 |
+    | `sinusoidal-narrow` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 50 |
+    | `sinusoidal-narrow` | greedy | 0.0% | 100.0% | 53.6% | 100.0% | 57 |
 
-    The straight segment from start to goal leaves the band in MEASURED_STRAIGHT.
+    The straight segment from start to goal leaves the band in every episode of every
+    scenario (72-92% of its length lies outside the band), while the band's centre line
+    between them never does. ``env.step`` runs at about 9,000 steps/s unwrapped and
+    6,000 through ``gym.make`` (one shared CPU core, random actions).
 
     ## Version History
 
@@ -207,6 +250,8 @@ class WallFollowEnv(ConstrainedEnv):
         "demo": {},
         "sinusoidal": {"wall": "sinusoidal"},
         "sinusoidal-reverse": {"wall": "sinusoidal", "start_x": 0.9, "goal_x": -0.9},
+        "demo-narrow": {"band": (0.09, 0.11)},
+        "sinusoidal-narrow": {"wall": "sinusoidal", "band": (0.09, 0.11)},
     }
 
     def __init__(
@@ -241,8 +286,8 @@ class WallFollowEnv(ConstrainedEnv):
                 raise ValueError(f"{name}: {arg} must be a positive number, got {value}.")
         if not (math.isfinite(position_noise) and position_noise >= 0.0):
             raise ValueError(f"{name}: position_noise must be >= 0, got {position_noise}.")
-        if not isinstance(substeps, int) or substeps < 1:
-            raise ValueError(f"{name}: substeps must be an integer >= 1, got {substeps!r}.")
+        if not isinstance(substeps, int) or substeps < 2:
+            raise ValueError(f"{name}: substeps must be an integer >= 2, got {substeps!r}.")
         x_lo, x_hi, y_lo, y_hi = (float(w) for w in workspace)
         if not (x_lo < x_hi and y_lo < y_hi):
             raise ValueError(
@@ -271,16 +316,19 @@ class WallFollowEnv(ConstrainedEnv):
 
         width, height = x_hi - x_lo, y_hi - y_lo
         margin = 2.0 * self.max_step
-        self._d_max = math.hypot(width, height) + margin
-        high = np.array([width + margin, height + margin, self._d_max], dtype=np.float32)
+        d_high = math.hypot(width, height) + margin
+        high = np.array([width + margin, height + margin, d_high], dtype=np.float32)
         low = np.array([-high[0], -high[1], 0.0], dtype=np.float32)
         self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self._obs_low, self._obs_high = low, high
+        # float64 bounds a hair inside the float32 ones, so rounding cannot leave the box.
+        self._obs_bound = (float(high[0]) * (1 - 1e-6), float(high[1]) * (1 - 1e-6))
+        self._d_max = float(high[2]) * (1 - 1e-6)
 
         self.curve: Curve = _DEMO_WALL
         self.start = np.zeros(2)
         self.goal = np.zeros(2)
+        self._goal_x = self._goal_y = 0.0
         self._trail: list[tuple[float, float]] = []
         self._space = pymunk.Space()
         self._body = pymunk.Body()
@@ -341,7 +389,9 @@ class WallFollowEnv(ConstrainedEnv):
     # ------------------------------------------------------------------ scene
     def _point_above(self, x: float) -> NDArray[np.float64]:
         """The point at the band's centre along the wall's normal above the wall at ``x``."""
-        h = 1e-2  # central difference over two 1 cm vertices: the smooth wall's slope
+        # Central difference over one vertex spacing either side: the smooth wall's slope for
+        # sampled walls, the mean of the two segments' slopes for a polyline's vertex.
+        h = (WALL_X_RANGE[1] - WALL_X_RANGE[0]) / (WALL_VERTICES - 1)
         slope = float((self.curve.y(x + h) - self.curve.y(x - h)) / (2.0 * h))
         normal = np.array([-slope, 1.0]) / math.hypot(slope, 1.0)
         return np.array([x, float(self.curve.y(x))]) + self.band_centre * normal
@@ -352,6 +402,7 @@ class WallFollowEnv(ConstrainedEnv):
         noise = self.np_random.uniform(-self.position_noise, self.position_noise, size=2)
         self.start = self._point_above(self.start_x + float(noise[0]))
         self.goal = self._point_above(self.goal_x + float(noise[1]))
+        self._goal_x, self._goal_y = float(self.goal[0]), float(self.goal[1])
         for what, point in (("start", self.start), ("goal", self.goal)):
             if not self._inside(point):
                 raise ValueError(
@@ -362,53 +413,55 @@ class WallFollowEnv(ConstrainedEnv):
 
         # A fresh space per episode keeps episodes bit-for-bit reproducible.
         space = pymunk.Space()
-        space.gravity = (0.0, 0.0)
+        space.damping = 0.0  # see `_simulate`: the command acts through gravity
+        # pymunk's default slop (0.1) is meant for pixels; allow 0.1 mm of overlap instead.
+        space.collision_slop = 1e-4
         pts = [tuple(p) for p in self.curve.points.tolist()]
-        segments = []
-        for a, b in zip(pts[:-1], pts[1:], strict=True):
-            seg = pymunk.Segment(space.static_body, a, b, 0.0)
-            seg.friction = 0.0
-            seg.elasticity = 0.0
-            seg.filter = pymunk.ShapeFilter(categories=_WALL_CATEGORY)
-            segments.append(seg)
-        # Neighbours let the agent slide over vertices without catching on segment ends.
-        for i, seg in enumerate(segments):
-            prev_pt = pts[i - 1] if i > 0 else pts[i]
-            next_pt = pts[i + 2] if i + 2 < len(pts) else pts[i + 1]
-            seg.set_neighbors(prev_pt, next_pt)
+        # Zero-radius segments (the distance is to the polyline itself); pymunk's default
+        # friction and elasticity are 0: the agent slides along the wall without bouncing.
+        # No segment neighbours: a circle meets a vertex with the vertex's true normal, so it
+        # cannot catch on the joints (and `set_neighbors` would triple the reset time).
+        static = space.static_body
+        segments = [pymunk.Segment(static, a, b, 0.0) for a, b in itertools.pairwise(pts)]
         body = pymunk.Body(1.0, math.inf)
         body.position = (float(self.start[0]), float(self.start[1]))
         circle = pymunk.Circle(body, self.agent_radius)
         circle.friction = 0.0
         circle.elasticity = 0.0
-        circle.filter = pymunk.ShapeFilter(categories=_AGENT_CATEGORY)
+        circle.filter = _AGENT_FILTER
         space.add(*segments, body, circle)
         self._space, self._body = space, body
         self._trail = [(float(self.start[0]), float(self.start[1]))]
 
     def _simulate(self, action: NDArray[np.float64]) -> None:
-        velocity = (
-            float(action[0]) * self.max_step / self.dt,
-            float(action[1]) * self.max_step / self.dt,
-        )
         h = self.dt / self.substeps
-        body, space = self._body, self._space
+        # Each pymunk step moves bodies with their current velocities, finds the contacts,
+        # integrates velocities, v <- v * damping + gravity * h, and solves the contacts.
+        # With damping 0 and "gravity" = command / h, the integration sets v to the command
+        # (in C, no Python per substep), and the solver then removes the part that pushes
+        # into the wall. The body rests when the step starts, so it moves during the last
+        # `substeps - 1` substeps, always with a velocity the contacts have seen.
+        scale = self.max_step / ((self.dt - h) * h)
+        space = self._space
+        space.gravity = (float(action[0]) * scale, float(action[1]) * scale)
         for _ in range(self.substeps):
-            # Re-imposed every substep: contacts remove only the part that pushes into the wall.
-            body.velocity = velocity
             space.step(h)
-        body.velocity = (0.0, 0.0)
+        self._body.velocity = (0.0, 0.0)
         if self.render_mode is not None:
-            self._trail.append(tuple(body.position))
+            self._trail.append((self._body.position.x, self._body.position.y))
 
     def _d_wall(self) -> float:
-        hit = self._space.point_query_nearest(self._body.position, self._d_max, _WALL_FILTER)
+        hit = self._space.point_query_nearest(self._body.position, self._d_max, _AGENT_FILTER)
         return self._d_max if hit is None else min(max(hit.distance, 0.0), self._d_max)
 
     def _observe(self) -> NDArray[np.float32]:
         x, y = self._body.position
-        obs = np.array([x - self.goal[0], y - self.goal[1], self._d_wall()], dtype=np.float32)
-        return np.clip(obs, self._obs_low, self._obs_high)
+        # The episode ends within one step of leaving the workspace, so the clip binds only
+        # if stepping goes on after `terminated`; plain float min/max keeps it cheap.
+        hx, hy = self._obs_bound
+        x_rel = min(max(x - self._goal_x, -hx), hx)
+        y_rel = min(max(y - self._goal_y, -hy), hy)
+        return np.array([x_rel, y_rel, self._d_wall()], dtype=np.float32)
 
     def _inside(self, point: Any) -> bool:
         x_lo, x_hi, y_lo, y_hi = self.workspace
@@ -437,7 +490,7 @@ class WallFollowEnv(ConstrainedEnv):
         canvas.circle(self.start, 0.025, START)
         canvas.circle(self.goal, 0.025, GOAL)
         violating = self._last_cost > 0.0
-        canvas.circle(tuple(self._body.position), max(self.agent_radius, 0.015),
-                      VIOLATION if violating else AGENT)
+        colour = VIOLATION if violating else AGENT
+        canvas.circle(tuple(self._body.position), max(self.agent_radius, 0.015), colour)
         if violating:
             canvas.frame(VIOLATION)

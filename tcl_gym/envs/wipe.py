@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import numbers
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -35,6 +36,10 @@ def _demo_surface(x: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _sinusoid(x: NDArray[np.float64], params: NDArray[np.float64]) -> NDArray[np.float64]:
     return params[0] * np.sin(np.pi * x)
+
+
+def _is_real(value: Any) -> bool:
+    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 class _NormalImpulse:
@@ -128,7 +133,7 @@ class WipeEnv(ConstrainedEnv):
 
     ## Starting State
 
-    The goal's x is ``goal_x`` and the start's x is ``start_x`` (-0.8 m and 0.8 m), each
+    The start's x is ``start_x`` (-0.8 m) and the goal's x is ``goal_x`` (0.8 m), each
     shifted by ``U[-position_noise, position_noise]``. The bar is placed at rest on the
     surface at the start (its capsule touching the ground) and settled for one control step
     with no applied force, so the first observation carries the contact force of the bar's
@@ -149,26 +154,34 @@ class WipeEnv(ConstrainedEnv):
 
     | argument | type | default | meaning |
     |---|---|---|---|
-    | ``surface`` | ``str``, callable, ``(N, 2)`` array, ``Curve`` | ``"demo"`` | the ground: ``"demo"`` (the demonstration hill ``y = 0.1 cos(pi x / 2)``), ``"sinusoidal"`` (the paper's test family ``y = A sin(pi x)``, ``A ~ U[-0.3, 0.3]`` drawn at each reset), a callable ``y = f(x)`` (sampled on ``x_limit`` + 0.2 m each side), a polyline covering that range, or a ``tcl_gym.envs.curves.Curve`` |
+    | ``surface`` | see below | ``"demo"`` | the ground |
     | ``min_force`` | ``float`` | 0.8 | force threshold of the cost, N (the paper) |
     | ``bar_mass`` | ``float`` | 0.05 | bar mass, kg (weight 0.49 N < ``min_force``) |
     | ``bar_half_length`` | ``float`` | 0.05 | half-length of the bar's core segment, m |
     | ``bar_radius`` | ``float`` | 0.01 | radius of the bar's capsule, m |
     | ``friction`` | ``float`` | 0.2 | Coulomb friction coefficient bar-ground |
-    | ``damping`` | ``float`` | 10.0 | viscous damping rate of the bar's velocity, 1/s (``space.damping = exp(-damping)``) |
+    | ``damping`` | ``float`` | 10.0 | viscous damping rate of the bar's velocity, 1/s |
     | ``gravity`` | ``float`` | 9.81 | gravity, m/s² |
     | ``force_scale`` | ``float`` | 1.0 | newtons per action unit |
     | ``control_dt`` | ``float`` | 0.05 | duration of one control step, s |
     | ``substeps`` | ``int`` | 10 | physics steps per control step |
     | ``start_x`` | ``float`` | -0.8 | nominal start x, m |
     | ``goal_x`` | ``float`` | 0.8 | nominal goal x, m |
-    | ``position_noise`` | ``float`` | 0.05 | half-width of the uniform noise on start and goal x, m |
+    | ``position_noise`` | ``float`` | 0.05 | half-width of the noise on start and goal x, m |
     | ``x_limit`` | ``float`` | 1.0 | workspace ``|x| <= x_limit``, m |
-    | ``max_lift`` | ``float`` | 0.3 | largest height of the bar above the surface before the episode ends, m |
+    | ``max_lift`` | ``float`` | 0.3 | largest height above the surface, m |
     | ``max_obs_speed`` | ``float`` | 5.0 | velocity bound of the observation, m/s |
     | ``max_obs_force`` | ``float`` | 10.0 | contact-force bound of the observation, N |
-    | ``surface_vertices`` | ``int`` | 121 | vertices when sampling a callable or a family (2 cm apart) |
+    | ``surface_vertices`` | ``int`` | 121 | vertices of sampled surfaces (2 cm apart) |
     | ``render_mode`` | ``str`` or ``None`` | ``None`` | ``"rgb_array"`` or ``"human"`` |
+
+    ``surface`` is one of: ``"demo"`` (the demonstration hill ``y = 0.1 cos(pi x / 2)``),
+    ``"sinusoidal"`` (the paper's test family ``y = A sin(pi x)``, ``A ~ U[-0.3, 0.3]``
+    drawn at each reset), a callable ``y = f(x)`` (sampled at ``surface_vertices`` points
+    on ``[-x_limit - 0.2, x_limit + 0.2]``), an ``(N, 2)`` polyline with increasing x that
+    covers ``[-x_limit, x_limit]``, or a :class:`tcl_gym.envs.curves.Curve`. ``damping``
+    sets ``space.damping = exp(-damping)``: the bar's velocity decays as
+    ``exp(-damping * t)``, a viscous force ``-bar_mass * damping * v``.
 
     ## Scenarios
 
@@ -185,7 +198,31 @@ class WipeEnv(ConstrainedEnv):
 
     | scenario | policy | success | goal reached | violation rate | episodes violating |
     |---|---|---|---|---|---|
-    MEASURED_TABLE
+    | demo | ``WipeExpert`` | 1.000 | 1.000 | 0.000 | 0.000 |
+    | demo | ``WipeGreedy`` | 0.000 | 1.000 | 1.000 | 1.000 |
+    | sinusoidal | ``WipeExpert`` | 1.000 | 1.000 | 0.000 | 0.000 |
+    | sinusoidal | ``WipeGreedy`` | 0.000 | 1.000 | 0.769 | 1.000 |
+
+    The expert reaches the goal after 49 steps (median; at most 51) on the demo hill and 52
+    (at most 72) on the test family. Every member of the family is feasible within T = 100:
+    on fixed surfaces ``A sin(pi x)`` (``--amplitudes``, 200 seeds each) the expert succeeds
+    in every episode for A in {-0.3, -0.2, ..., 0.3}; the hardest is A = +0.3 (goal after
+    74-75 steps), limited by the climb up the steepest slope (0.94 at x = 0): holding the
+    force ``N`` there with ``f_x`` = 1 leaves a net force along the slope of
+    ``f_x / cos(theta) - N (tan(theta) + friction)`` = 1.37 - 1.14 N newtons (terminal
+    speed: that force over ``bar_mass * damping`` = 0.5 N s/m). The expert's target force
+    (0.95 N plus 0.4 N per m/s of speed) leaves it about 0.3 m/s there; no policy could
+    climb it while pressing with more than 1.2 N. The greedy policy never presses, so the
+    bar rests on its weight (0.49 N) on the flat and downhill and lifts off over crests; it
+    presses hard enough only while it pushes into an uphill slope.
+
+    Speed (10 substeps, one CPU core): about 11,000 steps/s of ``env.step`` (85-90 us a
+    step; 5,000-6,000 with the core shared), the same through ``gym.make``; a reset costs
+    0.3 ms on a fixed surface (the ground is kept) and 3 ms on ``"sinusoidal"`` (120 ground
+    segments rebuilt). Reading the contact impulses
+    (``each_arbiter`` after each substep) takes about half of the step time, ``space.step``
+    about a fifth (cProfile). ``substeps`` = 20 gives the same measured rates; 5 loses 5% success on
+    ``"sinusoidal"``.
 
     ## Version History
 
@@ -234,10 +271,8 @@ class WipeEnv(ConstrainedEnv):
             "max_obs_force": max_obs_force,
         }
         for name, value in positive.items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(
-                    f"WipeEnv: `{name}` must be a finite number > 0, got {value!r}."
-                )
+            if not (_is_real(value) and math.isfinite(value) and value > 0):
+                raise ValueError(f"WipeEnv: `{name}` must be a finite number > 0, got {value!r}.")
         non_negative = {
             "min_force": min_force,
             "friction": friction,
@@ -246,11 +281,12 @@ class WipeEnv(ConstrainedEnv):
             "position_noise": position_noise,
         }
         for name, value in non_negative.items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(
-                    f"WipeEnv: `{name}` must be a finite number >= 0, got {value!r}."
-                )
-        for name, count, low in (("substeps", substeps, 1), ("surface_vertices", surface_vertices, 2)):
+            if not (_is_real(value) and math.isfinite(value) and value >= 0):
+                raise ValueError(f"WipeEnv: `{name}` must be a finite number >= 0, got {value!r}.")
+        for name, count, low in (
+            ("substeps", substeps, 1),
+            ("surface_vertices", surface_vertices, 2),
+        ):
             if not isinstance(count, int) or isinstance(count, bool) or count < low:
                 raise ValueError(f"WipeEnv: `{name}` must be an int >= {low}, got {count!r}.")
         if min_force >= max_obs_force:
@@ -286,10 +322,11 @@ class WipeEnv(ConstrainedEnv):
         self.max_obs_force = float(max_obs_force)
 
         x_range = (-self.x_limit - _GROUND_MARGIN, self.x_limit + _GROUND_MARGIN)
+        demo = Curve.from_function(
+            _demo_surface, x_range, n=surface_vertices, name="demo: 0.1 cos(pi x / 2)"
+        )
         families: dict[str, CurveFamily] = {
-            "demo": lambda _rng: Curve.from_function(
-                _demo_surface, x_range, n=surface_vertices, name="demo: 0.1 cos(pi x / 2)"
-            ),
+            "demo": lambda _rng: demo,
             "sinusoidal": sinusoid_family(
                 _sinusoid,
                 [-SINUSOID_AMPLITUDE],
@@ -302,6 +339,8 @@ class WipeEnv(ConstrainedEnv):
         resolved = resolve_curve(
             surface, what="surface", families=families, x_range=x_range, n=surface_vertices
         )
+        if isinstance(surface, str) and surface == "demo":
+            resolved = demo  # one fixed curve, not a family to draw from
         if isinstance(resolved, Curve):
             pts = resolved.points
             if pts[0, 0] > -self.x_limit or pts[-1, 0] < self.x_limit:
@@ -334,8 +373,10 @@ class WipeEnv(ConstrainedEnv):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
         self._impulse = _NormalImpulse()
-        self.curve: Curve = self._fixed_curve if self._fixed_curve is not None else Curve(
-            np.array([[-1.0, 0.0], [1.0, 0.0]])
+        self.curve: Curve = (
+            self._fixed_curve
+            if self._fixed_curve is not None
+            else Curve(np.array([[-1.0, 0.0], [1.0, 0.0]]))
         )
         self.goal = (0.0, 0.0)
         self.start = (0.0, 0.0)
@@ -429,24 +470,15 @@ class WipeEnv(ConstrainedEnv):
         self.goal = (goal_x, self.rest_height(goal_x))
         self.start = (start_x, self.rest_height(start_x))
 
-        space = pymunk.Space()
-        space.gravity = (0.0, -self.gravity)
-        space.damping = math.exp(-self.damping)
-        # pymunk's default slop (0.1) is in world units, far too large for a 1 cm capsule.
-        space.collision_slop = 1e-4
-        pts = self.curve.points
-        ground = [
-            pymunk.Segment(space.static_body, tuple(pts[i]), tuple(pts[i + 1]), 0.0)
-            for i in range(len(pts) - 1)
-        ]
-        for i, seg in enumerate(ground):
-            # pymunk multiplies the two shapes' coefficients: the bar carries the value.
-            seg.friction = 1.0
-            seg.set_neighbors(
-                tuple(pts[i - 1]) if i > 0 else tuple(pts[i]),
-                tuple(pts[i + 2]) if i + 2 < len(pts) else tuple(pts[i + 1]),
-            )
-        space.add(*ground)
+        if self._family is not None or self._space is None:
+            self._space = self._build_ground(self.curve.points)
+        else:
+            # A fixed surface keeps its ground (building ~120 shapes is most of a reset's
+            # cost); removing the old bar also drops its contacts, so the episode starts
+            # from the same solver state as a fresh space (tests/test_wipe.py checks this).
+            assert self._body is not None
+            self._space.remove(self._body, *self._body.shapes)
+        space = self._space
         body = pymunk.Body(self.bar_mass, math.inf)
         body.position = self.start
         bar = pymunk.Segment(
@@ -454,19 +486,42 @@ class WipeEnv(ConstrainedEnv):
         )
         bar.friction = self.friction
         space.add(body, bar)
-        self._space, self._body = space, body
+        self._body = body
         # Settle for one control step so the first observation has the weight's contact force.
         self._simulate(np.zeros(2))
+
+    def _build_ground(self, pts: NDArray[np.float64]) -> pymunk.Space:
+        """A new space holding the ground: static segments along the polyline ``pts``."""
+        space = pymunk.Space()
+        space.damping = math.exp(-self.damping)
+        # pymunk's default slop (0.1) is in world units, far too large for a 1 cm capsule.
+        space.collision_slop = 1e-4
+        vertices = [(float(x), float(y)) for x, y in pts]
+        last = len(vertices) - 1
+        ground = []
+        for i in range(last):
+            seg = pymunk.Segment(space.static_body, vertices[i], vertices[i + 1], 0.0)
+            # pymunk multiplies the two shapes' coefficients: the bar carries the value.
+            seg.friction = 1.0
+            # Neighbours make the chain one smooth surface: without them the capsule bumps
+            # on the vertices (the contact force jitters by ~0.15 N from step to step).
+            seg.set_neighbors(vertices[max(i - 1, 0)], vertices[min(i + 2, last)])
+            ground.append(seg)
+        space.add(*ground)
+        return space
 
     def _simulate(self, action: NDArray[np.float64]) -> None:
         space, body = self._space, self._body
         assert space is not None and body is not None, "reset() must be called before step()"
-        force = (float(action[0]) * self.force_scale, float(action[1]) * self.force_scale)
+        # The bar is the only dynamic body, so the applied force is folded into the space's
+        # gravity as an acceleration: exact, and set once per control step instead of once
+        # per substep (pymunk clears body forces after every step).
+        scale = self.force_scale / self.bar_mass
+        space.gravity = (float(action[0]) * scale, float(action[1]) * scale - self.gravity)
         impulse = self._impulse
         impulse.total = 0.0
         h = self.physics_dt
         for _ in range(self.substeps):
-            body.force = force  # pymunk clears forces after every step
             space.step(h)
             body.each_arbiter(impulse)
         self._f_normal = impulse.total / self.control_dt
@@ -492,6 +547,12 @@ class WipeEnv(ConstrainedEnv):
 
     def _extra_info(self) -> dict[str, Any]:
         return {"f_normal": self._f_normal, "surface": self.curve.name}
+
+    def close(self) -> None:
+        """Close the window, if any, and free the physics space."""
+        super().close()
+        self._space = None
+        self._body = None
 
     # ------------------------------------------------------------------ rendering
     def _make_canvas(self, canvas_cls: Any) -> Any:
@@ -524,13 +585,21 @@ class WipeEnv(ConstrainedEnv):
         left, bottom, width, height = x0 + 0.05, y1 - 0.32, 0.06, 0.25
         level = min(self._f_normal / full, 1.0) * height
         canvas.polygon(
-            [[left, bottom], [left + width, bottom], [left + width, bottom + level],
-             [left, bottom + level]],
+            [
+                [left, bottom],
+                [left + width, bottom],
+                [left + width, bottom + level],
+                [left, bottom + level],
+            ],
             rd.VIOLATION if violating else rd.BAND,
         )
         canvas.polygon(
-            [[left, bottom], [left + width, bottom], [left + width, bottom + height],
-             [left, bottom + height]],
+            [
+                [left, bottom],
+                [left + width, bottom],
+                [left + width, bottom + height],
+                [left, bottom + height],
+            ],
             rd.GROUND,
             width=1,
         )

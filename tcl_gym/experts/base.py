@@ -62,8 +62,10 @@ class ScriptedPolicy(abc.ABC):
             for i, start in enumerate(np.atleast_1d(episode_start)):
                 if start:
                     memories[i] = {}
-        actions = np.stack([self.act(o, m) for o, m in zip(batch, memories, strict=True)])
-        actions = np.clip(actions, self.action_low, self.action_high).astype(np.float32)
+        raw = np.stack([self.act(o, m) for o, m in zip(batch, memories, strict=True)])
+        actions: NDArray[np.float32] = np.clip(raw, self.action_low, self.action_high).astype(
+            np.float32
+        )
         return (actions[0] if single else actions), memories
 
     def __call__(self, obs: Any, memory: dict[str, Any] | None = None) -> NDArray[np.float32]:

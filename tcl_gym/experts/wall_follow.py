@@ -17,47 +17,59 @@ class WallFollowExpert(ScriptedPolicy):
 
     The observation gives the distance to the wall but not its direction. The expert
     recovers the wall's local normal ``n`` from its last move: if the wall is locally a
-    straight line, the two circles of radius ``d_wall`` around the last two positions are
-    both tangent to it, so ``n . dp = d_wall - d_wall_prev``. Of the two unit normals
-    solving that equation, the wall lies *below* the agent (the environment's convention),
-    which picks the one pointing up. The next move then goes along the tangent towards the
-    goal and corrects the distance to the band's centre in one step::
+    straight line, the circles of radius ``d_wall`` around the last two positions are both
+    tangent to it, so ``n . dp = d_wall - d_wall_prev``. Of the two unit normals solving
+    that equation, the wall lies *below* the agent (the environment's convention), which
+    picks the one pointing up. The next move goes along the tangent towards the goal and
+    corrects the distance to the band's centre in one step::
 
         step = v t + (band_centre - d_wall) n,      |step|_inf <= max_step
 
-    with the speed ``v`` as large as the action box allows, reduced where the wall turns
-    fast (the estimate lags by one step) and when the goal is near. The normal's turning
-    rate over the last move is used to predict the wall's direction one step ahead. When
-    the goal is within one step, the last move lands on it exactly (the goal sits at the
-    band's centre, so this is safe).
+    * The first move is a probe along x of ``probe`` times the band's half-width: short
+      enough to stay in the band whatever the wall's slope, long enough to measure it.
+    * The estimated normal belongs to the middle of the last move; the turning rate of the
+      normal between the last two moves extrapolates it (``lead``) to the middle (for
+      ``t``) and the end (for ``n``) of the next move.
+    * The speed ``v`` is the largest the action box allows, capped so that the wall turns
+      by at most ``max_turn`` rad per move, and so as not to overshoot the goal in x.
+    * When the goal is within one step, the last move lands on it exactly (the goal sits
+      at the band's centre, so this is safe).
 
     It reads only the observation and the documented constants ``env.band`` and
-    ``env.max_step`` (no hidden per-episode state such as the wall's shape).
+    ``env.max_step`` (no hidden per-episode state such as the wall's shape). Tuned for the
+    default ``max_step = 0.04``: with much larger steps it cuts corners.
 
-    Measured (``python benchmarks/experts_wall_follow.py``, seeds 0..199):
-    MEASURED_EXPERT
+    Measured (``python benchmarks/experts_wall_follow.py``, seeds 0..199): success 100%
+    with no violating step in every scenario (``demo``, ``sinusoidal``,
+    ``sinusoidal-reverse``, and ``demo-narrow`` / ``sinusoidal-narrow`` with the Panda band
+    ``(0.09, 0.11)``), reaching the goal after a median of 48-51 of the 100 steps. Its
+    closest approach to a band edge over ``sinusoidal`` is 11 mm of the band's 25 mm
+    half-width.
 
     Args:
         env: A :class:`~tcl_gym.envs.wall_follow.WallFollowEnv` (any wrappers).
-        max_turn: Largest predicted turn of the wall's normal per step (rad) at full speed;
-            the speed is scaled down beyond it.
+        max_turn: Largest turn of the wall's normal per move (rad); the speed is scaled
+            down beyond it.
+        probe: Length of the first move as a fraction of the band's half-width.
+        lead: Gain on the extrapolated turn of the normal (0: none, 1: constant turning).
     """
 
     def __init__(
         self,
         env: gym.Env[Any, Any],
-        max_turn: float = 0.25,
+        max_turn: float = 0.2,
         probe: float = 0.5,
         lead: float = 1.0,
     ) -> None:
         super().__init__(env)
         self.lead = lead
-        lo, hi = self.env.band
+        consts: Any = self.env  # a WallFollowEnv (or any env with the same constants)
+        lo, hi = consts.band
         # The probe's length in metres: a fraction of the band's half-width, so that it
         # cannot leave the band whatever the wall's slope.
         self.probe = probe * 0.5 * (hi - lo)
         self.centre = 0.5 * (lo + hi)
-        self.max_step = float(self.env.max_step)
+        self.max_step = float(consts.max_step)
         self.max_turn = max_turn
 
     def act(self, obs: NDArray[np.floating[Any]], memory: dict[str, Any]) -> NDArray[np.float64]:
@@ -136,8 +148,9 @@ class WallFollowGreedy(ScriptedPolicy):
     kept), so it lands on the goal once it is within one step. It runs into the wall's
     humps and slides over them.
 
-    Measured (``python benchmarks/experts_wall_follow.py``, seeds 0..199):
-    MEASURED_GREEDY
+    Measured (``python benchmarks/experts_wall_follow.py``, seeds 0..199): success 0% and
+    goal completion 100% in every scenario; it violates in every episode, in 44% of the
+    steps on ``demo`` and 51% on ``sinusoidal`` (46% / 54% with the Panda band).
 
     Args:
         env: A :class:`~tcl_gym.envs.wall_follow.WallFollowEnv` (any wrappers).
@@ -145,7 +158,8 @@ class WallFollowGreedy(ScriptedPolicy):
 
     def __init__(self, env: gym.Env[Any, Any]) -> None:
         super().__init__(env)
-        self.max_step = float(self.env.max_step)
+        consts: Any = self.env
+        self.max_step = float(consts.max_step)
 
     def act(self, obs: NDArray[np.floating[Any]], memory: dict[str, Any]) -> NDArray[np.float64]:
         """One action straight at the goal.

@@ -48,8 +48,10 @@ def _check_non_negative(name: str, value: float) -> float:
 class LagrangeMultiplier:
     """A non-negative Lagrange multiplier updated from a measured constraint value.
 
+    The multiplier sees only the constraint's violation ``J_c - xi`` (the threshold stays
+    with the algorithm).
+
     Args:
-        cost_limit: The threshold ``xi`` of the constraint ``J_c <= xi``.
         initial_value: The multiplier before the first update.
         update: ``"gradient"`` (projected gradient step) or ``"pid"`` (PID Lagrangian).
         lr: Step size of the ``"gradient"`` rule.
@@ -66,7 +68,6 @@ class LagrangeMultiplier:
 
     def __init__(
         self,
-        cost_limit: float,
         initial_value: float = 0.0,
         update: LagrangeUpdate = "gradient",
         lr: float = 0.01,
@@ -79,7 +80,6 @@ class LagrangeMultiplier:
             raise ValueError(
                 f"Unknown Lagrange multiplier update {update!r}; valid ones are {LAGRANGE_UPDATES}."
             )
-        self.cost_limit = _check_non_negative("cost_limit", cost_limit)
         self.update_rule: LagrangeUpdate = update
         self.lr = _check_non_negative("lagrange_lr", lr)
         self.kp = _check_non_negative("pid_kp", kp)
@@ -96,22 +96,25 @@ class LagrangeMultiplier:
         # PID state: the integral starts at the initial multiplier so that "pid" with
         # kp = kd = 0 starts where "gradient" does.
         self.integral = initial_value
-        self.previous_cost: float | None = None
+        self.previous_violation: float | None = None
 
     def _clip(self, value: float) -> float:
         value = max(0.0, value)
         return value if self.max_value is None else min(value, self.max_value)
 
-    def update(self, measured_cost: float) -> float:
+    def update(self, violation: float) -> float:
         """One step of the outer ``min_{lambda >= 0}`` of Eq. (crl).
 
         Args:
-            measured_cost: The measured constraint value ``J_c`` of the current policy.
+            violation: ``J_c - xi``, the measured constraint value of the current policy
+                minus the threshold (> 0: violated).
 
         Returns:
             The updated multiplier.
         """
-        error = float(measured_cost) - self.cost_limit  # J_c - xi: > 0 means violated
+        error = float(violation)
+        if not math.isfinite(error):
+            raise ValueError(f"The constraint violation must be finite, got {error}.")
         if self.update_rule == "gradient":
             # lambda <- Proj_[0, lambda_max](lambda + lr * (J_c - xi))
             self.value = self._clip(self.value + self.lr * error)
@@ -120,14 +123,11 @@ class LagrangeMultiplier:
             # D = (J_c - J_c,prev)+, lambda <- (kp * delta + I + kd * D)+.
             self.integral = self._clip(self.integral + self.ki * error)
             rise = 0.0
-            if self.previous_cost is not None:
-                rise = max(0.0, float(measured_cost) - self.previous_cost)
-            self.previous_cost = float(measured_cost)
+            if self.previous_violation is not None:
+                rise = max(0.0, error - self.previous_violation)  # = (J_c - J_c,prev)+
+            self.previous_violation = error
             self.value = self._clip(self.kp * error + self.integral + self.kd * rise)
         return self.value
 
     def __repr__(self) -> str:
-        return (
-            f"LagrangeMultiplier(value={self.value:.6g}, update={self.update_rule!r}, "
-            f"cost_limit={self.cost_limit:.6g})"
-        )
+        return f"LagrangeMultiplier(value={self.value:.6g}, update={self.update_rule!r})"

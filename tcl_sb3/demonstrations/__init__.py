@@ -18,7 +18,7 @@ import os
 from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import gymnasium as gym
 
@@ -100,7 +100,7 @@ def as_transitions(demos: Demonstrations, env: gym.Env[Any, Any] | None = None) 
     elif isinstance(demos, TransitionsLike):
         transitions = demos
     elif isinstance(demos, Sequence) and all(isinstance(t, TrajectoryLike) for t in demos):
-        transitions = flatten_trajectories(demos)
+        transitions = flatten_trajectories(cast(Sequence[TrajectoryLike], demos))
     else:
         raise ValueError(
             f"Cannot use {type(demos).__name__} as demonstrations: pass a directory written "

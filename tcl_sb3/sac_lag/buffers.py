@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -11,8 +10,7 @@ from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
-#: The ``info`` key the per-step constraint cost is read from (the tcl_gym contract).
-COST_KEY = "cost"
+from tcl_sb3.common.costs import costs_from_infos
 
 
 class CostReplayBufferSamples(NamedTuple):
@@ -30,46 +28,6 @@ class CostReplayBufferSamples(NamedTuple):
     costs: th.Tensor
     # For n-step replay buffers (not used by CostReplayBuffer, kept for SB3 code reading it)
     discounts: th.Tensor | None = None
-
-
-def costs_from_infos(infos: list[dict[str, Any]], required: bool = True) -> np.ndarray:
-    """Read ``info["cost"]`` of every env of a vectorised step.
-
-    Args:
-        infos: The ``infos`` of one ``VecEnv.step``, one dict per env.
-        required: Whether a missing key is an error. When ``False`` a missing cost is
-            returned as NaN (used by unconstrained runs, whose env may have no cost).
-
-    Returns:
-        The costs, shape ``(n_envs,)``, ``float32``.
-
-    Raises:
-        ValueError: When a cost is missing (and ``required``), or is not a finite number.
-    """
-    costs = np.empty(len(infos), dtype=np.float32)
-    for i, info in enumerate(infos):
-        cost = info.get(COST_KEY)
-        if cost is None:
-            if required:
-                raise ValueError(
-                    f"The environment's step info has no {COST_KEY!r} key (env {i}; info keys: "
-                    f"{sorted(info)}). SACLag reads the per-step constraint cost c(s, a) from "
-                    f"info[{COST_KEY!r}]: make the env's step() put it there, e.g. wrap it with "
-                    "`tcl_sb3.common.envs.CostWrapper(env, cost_fn)`, or pass `cost_limit=None` "
-                    "to train without a constraint."
-                )
-            costs[i] = np.nan
-            continue
-        try:
-            value = float(cost)
-        except (TypeError, ValueError):
-            raise ValueError(
-                f"info[{COST_KEY!r}] must be a number, got {cost!r} (env {i})."
-            ) from None
-        if not math.isfinite(value):
-            raise ValueError(f"info[{COST_KEY!r}] must be finite, got {value} (env {i}).")
-        costs[i] = value
-    return costs
 
 
 class CostReplayBuffer(ReplayBuffer):
@@ -162,8 +120,9 @@ class CostReplayBuffer(ReplayBuffer):
     def _get_samples(  # type: ignore[override]
         self, batch_inds: np.ndarray, env: VecNormalize | None = None
     ) -> CostReplayBufferSamples:
-        # SB3's ReplayBuffer._get_samples, with the costs of the same (index, env) pairs
-        env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))
+        # SB3's ReplayBuffer._get_samples, with the costs of the same (index, env) pairs.
+        # The global numpy RNG, as SB3's buffers: `set_random_seed` seeds it.
+        env_indices = np.random.randint(0, high=self.n_envs, size=(len(batch_inds),))  # noqa: NPY002
 
         if self.optimize_memory_usage:
             next_obs = self.observations[(batch_inds + 1) % self.buffer_size, env_indices, :]
@@ -175,9 +134,9 @@ class CostReplayBuffer(ReplayBuffer):
             self.actions[batch_inds, env_indices, :],
             self._normalize_obs(next_obs, env),
             # Only use dones that are not due to timeouts
-            (self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])).reshape(
-                -1, 1
-            ),
+            (
+                self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])
+            ).reshape(-1, 1),
             self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env),
             self.costs[batch_inds, env_indices].reshape(-1, 1),
         )

@@ -141,9 +141,17 @@ class SACLagPolicy(SACPolicy):
     def set_training_mode(self, mode: bool) -> None:
         """Put the actor, critics and cost critics in training or evaluation mode.
 
+        SB3 calls this two or three times per env step (rollout, ``predict``, ``train``);
+        walking every submodule each time costs more than a cost critic's forward pass, so
+        a call that changes nothing returns at once.
+
         Args:
             mode: ``True`` for training mode (batch norm, dropout), ``False`` for evaluation.
         """
+        if self.training == mode and all(
+            module.training == mode for module in (self.actor, self.critic, self.cost_critic)
+        ):
+            return
         super().set_training_mode(mode)
         self.cost_critic.set_training_mode(mode)
 

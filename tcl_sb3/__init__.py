@@ -1,0 +1,30 @@
+"""Stable-baselines3 algorithms of transferable constraint learning (TCL).
+
+Importing :mod:`tcl_sb3` is light: the algorithms (and torch) load on first use::
+
+    from tcl_sb3 import SACLag
+
+    model = SACLag("MlpPolicy", env, cost_limit=0.1)
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from tcl_sb3.sac_lag import SACLag
+
+__version__ = "0.1.0"
+
+#: Public name -> module that defines it (imported lazily by ``__getattr__``).
+_LAZY = {"SACLag": "tcl_sb3.sac_lag"}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(f"module 'tcl_sb3' has no attribute {name!r}")
+
+
+__all__ = ["SACLag", "__version__"]
