@@ -89,7 +89,7 @@ def geometry(kwargs: dict[str, Any], episodes: int) -> tuple[float, float, float
         share_out += float(outside.mean())
         # The band's centre line between the start's and the goal's foot points.
         xs = np.linspace(min(env.start[0], env.goal[0]), max(env.start[0], env.goal[0]), 400)
-        centre = np.array([env._point_above(float(x)) for x in xs])
+        centre = np.array([env.band_centre_point(float(x)) for x in xs])
         dc = distance_to_polyline(centre, env.curve.points)
         follow_out += bool(((dc < lo) | (dc > hi)).any())
     return straight_out / episodes, share_out / episodes, follow_out / episodes

@@ -208,14 +208,14 @@ def test_render_rgb_array(env_id: str) -> None:
 def test_record_video(env_id: str, tmp_path: Any) -> None:
     pytest.importorskip("moviepy")
     env = gym.make(env_id, render_mode="rgb_array", max_episode_steps=20)
-    env = gym.wrappers.RecordVideo(env, str(tmp_path), episode_trigger=lambda _: True)
+    env = gym.wrappers.RecordVideo(env, str(tmp_path / "videos"), episode_trigger=lambda _: True)
     env.reset(seed=0)
     done = False
     while not done:
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         done = term or trunc
     env.close()
-    videos = list(tmp_path.glob("*.mp4"))
+    videos = list((tmp_path / "videos").glob("*.mp4"))
     assert videos and videos[0].stat().st_size > 1000
 
 

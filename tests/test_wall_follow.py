@@ -98,6 +98,12 @@ def test_cost_and_reward_edge_cases() -> None:
     np.testing.assert_array_equal(narrow.cost(obs, act), [0, 1, 0, 1, 1, 1])
 
 
+def distance_to_polyline(points: np.ndarray, poly: np.ndarray) -> np.ndarray:
+    a, ab = poly[:-1], np.diff(poly, axis=0)
+    u = np.clip(np.sum((points[:, None] - a) * ab, -1) / np.sum(ab * ab, -1), 0.0, 1.0)
+    return np.min(np.linalg.norm(points[:, None] - (a + u[..., None] * ab), axis=-1), axis=1)
+
+
 def test_straight_line_leaves_the_band_and_the_centre_line_does_not() -> None:
     for kwargs in ({}, {"wall": "sinusoidal"}):
         env = WallFollowEnv(**kwargs)
@@ -105,19 +111,10 @@ def test_straight_line_leaves_the_band_and_the_centre_line_does_not() -> None:
         lo, hi = env.band
         s = np.linspace(0.0, 1.0, 200)[:, None]
         line = env.start + s * (env.goal - env.start)
-        centre = np.array([env._point_above(float(x)) for x in line[:, 0]])
+        centre = np.array([env.band_centre_point(float(x)) for x in line[:, 0]])
         for points, leaves in ((line, True), (centre, False)):
-            d = [
-                env._space.point_query_nearest(tuple(p), 5.0, pymunk_filter()).distance
-                for p in points
-            ]
-            assert (np.any((np.array(d) < lo) | (np.array(d) > hi))) == leaves
-
-
-def pymunk_filter() -> Any:
-    import pymunk
-
-    return pymunk.ShapeFilter(group=1)
+            d = distance_to_polyline(points, env.curve.points)
+            assert np.any((d < lo) | (d > hi)) == leaves
 
 
 @pytest.mark.parametrize("scenario", ["demo", "sinusoidal", "sinusoidal-reverse"])

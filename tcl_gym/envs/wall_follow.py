@@ -387,8 +387,17 @@ class WallFollowEnv(ConstrainedEnv):
         return np.hypot(o[..., 0], o[..., 1])
 
     # ------------------------------------------------------------------ scene
-    def _point_above(self, x: float) -> NDArray[np.float64]:
-        """The point at the band's centre along the wall's normal above the wall at ``x``."""
+    def band_centre_point(self, x: float) -> NDArray[np.float64]:
+        """The point at the band's centre along the current wall's normal at ``x``.
+
+        Start and goal are such points; a path of them follows the wall.
+
+        Args:
+            x: Abscissa of the foot point on the wall.
+
+        Returns:
+            The point ``(x', y')`` (world coordinates, m).
+        """
         # Central difference over one vertex spacing either side: the smooth wall's slope for
         # sampled walls, the mean of the two segments' slopes for a polyline's vertex.
         h = (WALL_X_RANGE[1] - WALL_X_RANGE[0]) / (WALL_VERTICES - 1)
@@ -400,8 +409,8 @@ class WallFollowEnv(ConstrainedEnv):
         spec = self._wall_spec
         self.curve = spec if isinstance(spec, Curve) else spec(self.np_random)
         noise = self.np_random.uniform(-self.position_noise, self.position_noise, size=2)
-        self.start = self._point_above(self.start_x + float(noise[0]))
-        self.goal = self._point_above(self.goal_x + float(noise[1]))
+        self.start = self.band_centre_point(self.start_x + float(noise[0]))
+        self.goal = self.band_centre_point(self.goal_x + float(noise[1]))
         self._goal_x, self._goal_y = float(self.goal[0]), float(self.goal[1])
         for what, point in (("start", self.start), ("goal", self.goal)):
             if not self._inside(point):

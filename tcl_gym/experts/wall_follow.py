@@ -43,8 +43,8 @@ class WallFollowExpert(ScriptedPolicy):
     with no violating step in every scenario (``demo``, ``sinusoidal``,
     ``sinusoidal-reverse``, and ``demo-narrow`` / ``sinusoidal-narrow`` with the Panda band
     ``(0.09, 0.11)``), reaching the goal after a median of 48-51 of the 100 steps. Its
-    closest approach to a band edge over ``sinusoidal`` is 11 mm of the band's 25 mm
-    half-width.
+    smallest margin to a band edge is 21 mm on ``demo`` and 14 mm on ``sinusoidal`` (of
+    the band's 25 mm half-width), 2 mm (of 10 mm) on ``sinusoidal-narrow``.
 
     Args:
         env: A :class:`~tcl_gym.envs.wall_follow.WallFollowEnv` (any wrappers).
