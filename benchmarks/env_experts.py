@@ -42,8 +42,10 @@ def main() -> None:
     args = parser.parse_args()
 
     results = []
-    print("| env | scenario | policy | success | goal reached | violation rate | "
-          "episodes with violation |")
+    print(
+        "| env | scenario | policy | success | goal reached | violation rate | "
+        "episodes with violation |"
+    )
     print("|---|---|---|---|---|---|---|")
     for env_id in args.env or tcl_gym.ENV_IDS_2D:
         for scenario, kwargs in env_class(env_id).scenarios.items():
@@ -51,8 +53,15 @@ def main() -> None:
             for label, maker in (("expert", make_expert), ("greedy", make_greedy)):
                 start = time.perf_counter()
                 m = evaluate(maker(probe), env_id, env_kwargs=kwargs, n_episodes=args.episodes)
-                results.append({"env": env_id, "scenario": scenario, "policy": label,
-                                "seconds": time.perf_counter() - start, **m.as_dict()})
+                results.append(
+                    {
+                        "env": env_id,
+                        "scenario": scenario,
+                        "policy": label,
+                        "seconds": time.perf_counter() - start,
+                        **m.as_dict(),
+                    }
+                )
                 print(
                     f"| {env_id} | {scenario} | {label} | {m.task_success_rate:.1%} | "
                     f"{m.goal_completion_rate:.1%} | {m.violation_rate:.2%} | "

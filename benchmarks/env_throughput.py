@@ -101,8 +101,10 @@ def main() -> None:
         }
         rows.append(row)
 
-    print("| env | bare steps/s | gym.make steps/s | time in Space.step | make_vec(2) sync | "
-          "make_vec(2) async |")
+    print(
+        "| env | bare steps/s | gym.make steps/s | time in Space.step | make_vec(2) sync | "
+        "make_vec(2) async |"
+    )
     print("|---|---|---|---|---|---|")
     for r in rows:
         print(

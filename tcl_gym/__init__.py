@@ -13,7 +13,6 @@ Importing :mod:`tcl_gym` registers the environments::
 
 from gymnasium.envs.registration import register
 
-
 __version__ = "0.1.0"
 
 #: Episode length T of the paper's 2D tasks.

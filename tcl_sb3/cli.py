@@ -66,8 +66,10 @@ def demo(args: argparse.Namespace) -> int:
 
     classes = _env_classes()
     if args.env not in classes:
-        print(f"tcl demo: unknown --env {args.env!r}; choose one of {sorted(classes)}.",
-              file=sys.stderr)
+        print(
+            f"tcl demo: unknown --env {args.env!r}; choose one of {sorted(classes)}.",
+            file=sys.stderr,
+        )
         return 2
     scenarios = classes[args.env].scenarios
     if args.scenario not in scenarios:
@@ -97,7 +99,10 @@ def demo(args: argparse.Namespace) -> int:
         rows[label] = metrics
         print(f"  {label}: {args.episodes} episodes in {time.perf_counter() - start:.1f} s")
 
-    print(f"\n{args.env}, scenario {args.scenario!r}, seeds {args.seed}..{args.seed + args.episodes - 1}")
+    print(
+        f"\n{args.env}, scenario {args.scenario!r}, "
+        f"seeds {args.seed}..{args.seed + args.episodes - 1}"
+    )
     print(f"{'policy':<24}{'success':>10}{'goal':>10}{'violation':>12}{'ep. w/ viol.':>14}")
     for label, m in rows.items():
         print(
@@ -108,8 +113,9 @@ def demo(args: argparse.Namespace) -> int:
         json.dump({k: v.as_dict() for k, v in rows.items()}, fh, indent=2)
 
     fig, axes = plt.subplots(2, 1, figsize=(12, 4.5))
-    for ax, (label, maker) in zip(axes, (("scripted expert", make_expert),
-                                          ("greedy", make_greedy)), strict=True):
+    for ax, (label, maker) in zip(
+        axes, (("scripted expert", make_expert), ("greedy", make_greedy)), strict=True
+    ):
         ax.imshow(_film_strip(args.env, kwargs, maker, args.seed))
         ax.set_title(f"{label}: frames every 20 steps (orange = constraint violated)")
         ax.axis("off")

@@ -70,16 +70,18 @@ def test_malicious_infos_do_not_execute(tmp_path: Path) -> None:
     import datasets
 
     marker = tmp_path / "PWNED"
-    evil = (
-        '{"py/reduce": [{"py/function": "os.system"}, '
-        f'{{"py/tuple": ["touch {marker}"]}}]}}'
-    )
-    obj = '{"py/object": "subprocess.Popen", "args": ["touch", "%s"]}' % marker
+    evil = f'{{"py/reduce": [{{"py/function": "os.system"}}, {{"py/tuple": ["touch {marker}"]}}]}}'
+    obj = f'{{"py/object": "subprocess.Popen", "args": ["touch", "{marker}"]}}'
     traj = make_trajs(1)[0]
-    infos = ['{"cost": 1.0, "a": %s, "b": [%s], "c": {"py/tuple": [1, 2]}}' % (evil, obj)] * 10
+    infos = [f'{{"cost": 1.0, "a": {evil}, "b": [{obj}], "c": {{"py/tuple": [1, 2]}}}}'] * 10
     datasets.Dataset.from_dict(
-        {"obs": [traj.obs], "acts": [traj.acts], "infos": [infos], "terminal": [True],
-         "rews": [traj.rews]}
+        {
+            "obs": [traj.obs],
+            "acts": [traj.acts],
+            "infos": [infos],
+            "terminal": [True],
+            "rews": [traj.rews],
+        }
     ).save_to_disk(str(tmp_path / "evil"))
     with pytest.warns(UserWarning, match="not decoded"):
         loaded = demos.load(tmp_path / "evil")
@@ -141,8 +143,14 @@ def test_save_is_atomic(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None
     assert_same(old, demos.load(target))
     assert sorted(p.name for p in tmp_path.iterdir()) == ["d"]
     with pytest.raises(TypeError):
-        demos.save(target, [demos.make_trajectory(old[0].obs, old[0].acts,
-                                                  [{"x": object()}] * 10, False, old[0].rews)])
+        demos.save(
+            target,
+            [
+                demos.make_trajectory(
+                    old[0].obs, old[0].acts, [{"x": object()}] * 10, False, old[0].rews
+                )
+            ],
+        )
     assert_same(old, demos.load(target))
 
 

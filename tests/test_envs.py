@@ -111,7 +111,7 @@ def test_batched_functions_match_stepping(scenario: tuple[str, str, dict[str, An
     o, a = np.array(next_obs), np.array(acts)
     np.testing.assert_array_equal(unwrapped.task_reward(o, a), np.array(rews))
     np.testing.assert_array_equal(unwrapped.cost(o, a), np.array(costs))
-    assert 0.0 < np.mean(costs), "the sampled rollout never entered the constraint region"
+    assert np.mean(costs) > 0.0, "the sampled rollout never entered the constraint region"
     feats = unwrapped.task_features(o)
     assert feats.shape[0] == len(o) and feats.ndim == 2
     # Batches of any leading shape.
@@ -241,6 +241,6 @@ def test_scripted_expert_succeeds(env_id: str) -> None:
 
 def test_scenario_ids_cover_paper_grid() -> None:
     names = set(SCENARIO_IDS)
-    assert "TrayCarry-demo" in names and "WallFollow-demo" in names and "Wipe-demo" in names
+    assert {"TrayCarry-v0-demo", "WallFollow-v0-demo", "Wipe-v0-demo"} <= names
     assert sum(n.startswith("TrayCarry") for n in names) >= 6  # 3 objects x 2 conditions
     assert len(SCENARIOS) == len(names)

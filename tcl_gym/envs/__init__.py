@@ -1,2 +1,9 @@
 """The environment classes (registered under the ``TCL/`` namespace by :mod:`tcl_gym`)."""
-# TEMPORARY during parallel development: no eager imports (made eager once all envs exist).
+
+from tcl_gym.envs.base import ConstrainedEnv
+from tcl_gym.envs.curves import Curve
+from tcl_gym.envs.tray_carry import ObjectShape, TrayCarryEnv
+from tcl_gym.envs.wall_follow import WallFollowEnv
+from tcl_gym.envs.wipe import WipeEnv
+
+__all__ = ["ConstrainedEnv", "Curve", "ObjectShape", "TrayCarryEnv", "WallFollowEnv", "WipeEnv"]

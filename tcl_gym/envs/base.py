@@ -45,9 +45,7 @@ def goal_reward(distance: NDArray[np.floating[Any]], tolerance: float) -> FloatA
     return np.where(d <= tolerance, 1.0, -0.1 * d)
 
 
-def check_batch(
-    env_name: str, name: str, array: Any, dim: int
-) -> NDArray[np.float64]:
+def check_batch(env_name: str, name: str, array: Any, dim: int) -> NDArray[np.float64]:
     """Return ``array`` as a float64 array of shape ``(..., dim)`` or raise ``ValueError``.
 
     Args:
@@ -252,7 +250,9 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self._draw(canvas)
         if self.render_mode == "rgb_array":
             return canvas.to_array()
-        self._window, self._clock = canvas.show(self._window, self._clock, self.metadata["render_fps"])
+        self._window, self._clock = canvas.show(
+            self._window, self._clock, self.metadata["render_fps"]
+        )
         return None
 
     @abc.abstractmethod

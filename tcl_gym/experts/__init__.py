@@ -14,13 +14,14 @@ from typing import Any
 import gymnasium as gym
 
 from tcl_gym.experts.base import ScriptedPolicy
-import importlib
+from tcl_gym.experts.tray_carry import TrayCarryExpert, TrayCarryGreedy
+from tcl_gym.experts.wall_follow import WallFollowExpert, WallFollowGreedy
+from tcl_gym.experts.wipe import WipeExpert, WipeGreedy
 
-# TEMPORARY during parallel development: modules are imported on use.
-_POLICIES: dict[str, tuple[str, str, str]] = {
-    "TrayCarryEnv": ("tray_carry", "TrayCarryExpert", "TrayCarryGreedy"),
-    "WallFollowEnv": ("wall_follow", "WallFollowExpert", "WallFollowGreedy"),
-    "WipeEnv": ("wipe", "WipeExpert", "WipeGreedy"),
+_POLICIES: dict[str, tuple[type[ScriptedPolicy], type[ScriptedPolicy]]] = {
+    "TrayCarryEnv": (TrayCarryExpert, TrayCarryGreedy),
+    "WallFollowEnv": (WallFollowExpert, WallFollowGreedy),
+    "WipeEnv": (WipeExpert, WipeGreedy),
 }
 
 
@@ -30,10 +31,7 @@ def _lookup(env: gym.Env[Any, Any], index: int, what: str) -> ScriptedPolicy:
         raise ValueError(
             f"No scripted {what} for {name}; scripted policies exist for {sorted(_POLICIES)}."
         )
-    module, *classes = _POLICIES[name]
-    cls = getattr(importlib.import_module(f"tcl_gym.experts.{module}"), classes[index])
-    policy: ScriptedPolicy = cls(env)
-    return policy
+    return _POLICIES[name][index](env)
 
 
 def make_expert(env: gym.Env[Any, Any]) -> ScriptedPolicy:
@@ -60,4 +58,14 @@ def make_greedy(env: gym.Env[Any, Any]) -> ScriptedPolicy:
     return _lookup(env, 1, "greedy policy")
 
 
-__all__ = ["ScriptedPolicy", "make_expert", "make_greedy"]
+__all__ = [
+    "ScriptedPolicy",
+    "TrayCarryExpert",
+    "TrayCarryGreedy",
+    "WallFollowExpert",
+    "WallFollowGreedy",
+    "WipeExpert",
+    "WipeGreedy",
+    "make_expert",
+    "make_greedy",
+]

@@ -55,8 +55,7 @@ class ScriptedPolicy(abc.ABC):
         single = obs.ndim == 1
         batch = obs[None] if single else obs
         memories: list[dict[str, Any]] = (
-            state if isinstance(state, list) and len(state) == len(batch)
-            else [{} for _ in batch]
+            state if isinstance(state, list) and len(state) == len(batch) else [{} for _ in batch]
         )
         if episode_start is not None:
             for i, start in enumerate(np.atleast_1d(episode_start)):

@@ -132,6 +132,7 @@ class TrayCarryExpert(ScriptedPolicy):
         self.damping = base.linear_damping
         self.stiffness = base.tilt_stiffness
         self.dt = base.dt
+        self.max_force, self.max_torque = base.max_force, base.max_torque
         self.max_accel = max_accel
         self.max_speed = max_speed
         self.max_jerk = max_jerk
@@ -230,7 +231,7 @@ class TrayCarryExpert(ScriptedPolicy):
             - self.tilt_rate_gain * w_tray
         )
         # Physical units to the env's normalised action box.
-        return np.array([force / self.env.max_force, torque / self.env.max_torque])
+        return np.array([force / self.max_force, torque / self.max_torque])
 
 
 class TrayCarryGreedy(ScriptedPolicy):

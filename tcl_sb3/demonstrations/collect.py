@@ -109,7 +109,9 @@ def collect_demonstrations(
         start = np.array([True])
         violated = False
         while True:
-            act, state = policy.predict(obs, state, episode_start=start, deterministic=deterministic)
+            act, state = policy.predict(
+                obs, state, episode_start=start, deterministic=deterministic
+            )
             start = np.array([False])
             obs, reward, terminated, truncated, info = env.step(act)
             observations.append(obs)
@@ -145,6 +147,9 @@ def collect_demonstrations(
     record.violation_rate = violating_steps / max(total_steps, 1)
     logger.info(
         "collected %d demonstrations of %s in %d episodes (%d discarded)",
-        n, name, k, record.discarded_violating,
+        n,
+        name,
+        k,
+        record.discarded_violating,
     )
     return trajectories, record

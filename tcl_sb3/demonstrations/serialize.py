@@ -211,4 +211,3 @@ def load(
             stacklevel=2,
         )
     return trajectories
-

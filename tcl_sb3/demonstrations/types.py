@@ -202,8 +202,9 @@ def flatten_trajectories(trajectories: Sequence[TrajectoryLike]) -> TransitionsL
         done = np.zeros(n, dtype=bool)
         done[-1] = bool(traj.terminal)
         dones.append(done)
-        infos.append(np.array(list(traj.infos) if traj.infos is not None else [{}] * n,
-                              dtype=object))
+        infos.append(
+            np.array(list(traj.infos) if traj.infos is not None else [{}] * n, dtype=object)
+        )
     transitions: TransitionsLike = Transitions(
         obs=np.concatenate(obs),
         acts=np.concatenate(acts),
