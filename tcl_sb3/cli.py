@@ -33,7 +33,8 @@ def _env_classes() -> dict[str, Any]:
     return out
 
 
-def _film_strip(env_id: str, kwargs: dict[str, Any], policy_maker: Any, seed: int) -> Any:
+def _frames(env_id: str, kwargs: dict[str, Any], policy_maker: Any, seed: int) -> list[Any]:
+    """Frames at the start, at 1/3 and 2/3 of the episode and at its end."""
     import gymnasium as gym
 
     env = gym.make(env_id, render_mode="rgb_array", **kwargs)
@@ -46,12 +47,12 @@ def _film_strip(env_id: str, kwargs: dict[str, Any], policy_maker: Any, seed: in
         act, state = policy.predict(obs, state, episode_start=np.array([start]))
         start = False
         obs, _, term, trunc, _ = env.step(act)
-        if t % 20 == 0 or term or trunc:
+        if t in (33, 66) or term or trunc:
             frames.append(env.render())
         if term or trunc:
             break
     env.close()
-    return np.concatenate(frames, axis=1)
+    return frames
 
 
 def demo(args: argparse.Namespace) -> int:
@@ -112,13 +113,18 @@ def demo(args: argparse.Namespace) -> int:
     with open(out / "metrics.json", "w") as fh:
         json.dump({k: v.as_dict() for k, v in rows.items()}, fh, indent=2)
 
-    fig, axes = plt.subplots(2, 1, figsize=(12, 4.5))
-    for ax, (label, maker) in zip(
-        axes, (("scripted expert", make_expert), ("greedy", make_greedy)), strict=True
-    ):
-        ax.imshow(_film_strip(args.env, kwargs, maker, args.seed))
-        ax.set_title(f"{label}: frames every 20 steps (orange = constraint violated)")
-        ax.axis("off")
+    strips = [(label, _frames(args.env, kwargs, maker, args.seed))
+              for label, maker in (("scripted expert", make_expert), ("greedy", make_greedy))]
+    cols = max(len(frames) for _, frames in strips)
+    fig, axes = plt.subplots(2, cols, figsize=(4 * cols, 5), squeeze=False)
+    for row, (label, frames) in enumerate(strips):
+        for col in range(cols):
+            ax = axes[row][col]
+            ax.axis("off")
+            if col < len(frames):
+                ax.imshow(frames[col])
+                ax.set_title(f"{label}, frame {col + 1}", fontsize=9)
+    fig.suptitle(f"{args.env} ({args.scenario}): orange = constraint violated")
     fig.tight_layout()
     fig.savefig(out / "episodes.png", dpi=100)
     plt.close(fig)

@@ -37,7 +37,11 @@ class SACLagPolicy(SACPolicy):
         features_extractor_kwargs: Keyword arguments of the features extractor.
         normalize_images: Whether to divide image observations by 255.
         optimizer_class: Optimiser class of every network.
-        optimizer_kwargs: Optimiser keyword arguments, excluding the learning rate.
+        optimizer_kwargs: Optimiser keyword arguments, excluding the learning rate. ``None``
+            is ``{"fused": True}`` for Adam and AdamW (SB3's default is ``{}``): the fused
+            kernel does the same update as PyTorch's per-tensor loop, which is the default
+            on CPU and costs more than a critic's forward pass at SAC's network sizes.
+            Pass ``{}`` for PyTorch's default implementation.
         n_critics: Number of reward critics.
         share_features_extractor: Whether the critics (reward and cost) use the actor's
             features extractor.
@@ -69,6 +73,8 @@ class SACLagPolicy(SACPolicy):
     ) -> None:
         if n_cost_critics < 1:
             raise ValueError(f"`n_cost_critics` must be >= 1, got {n_cost_critics}.")
+        if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
+            optimizer_kwargs = {"fused": True}
         # Read by _build, which SACPolicy.__init__ calls
         self.n_cost_critics = n_cost_critics
         super().__init__(
