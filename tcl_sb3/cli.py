@@ -113,8 +113,10 @@ def demo(args: argparse.Namespace) -> int:
     with open(out / "metrics.json", "w") as fh:
         json.dump({k: v.as_dict() for k, v in rows.items()}, fh, indent=2)
 
-    strips = [(label, _frames(args.env, kwargs, maker, args.seed))
-              for label, maker in (("scripted expert", make_expert), ("greedy", make_greedy))]
+    strips = [
+        (label, _frames(args.env, kwargs, maker, args.seed))
+        for label, maker in (("scripted expert", make_expert), ("greedy", make_greedy))
+    ]
     cols = max(len(frames) for _, frames in strips)
     fig, axes = plt.subplots(2, cols, figsize=(4 * cols, 5), squeeze=False)
     for row, (label, frames) in enumerate(strips):
@@ -132,6 +134,89 @@ def demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _load_policy(expert: str, env: Any) -> tuple[Any, str]:
+    """A scripted expert, or an SB3 model saved at a path (SACLag, SAC)."""
+    if expert == "scripted":
+        from tcl_gym.experts import make_expert
+
+        policy = make_expert(env)
+        return policy, f"scripted {type(policy).__name__}"
+    path = Path(expert)
+    if not path.exists():
+        raise ValueError(
+            f"--expert {expert!r} is neither 'scripted' nor an existing model file (.zip)."
+        )
+    from stable_baselines3 import SAC
+
+    from tcl_sb3 import SACLag
+
+    for cls in (SACLag, SAC):
+        try:
+            return cls.load(path, device="cpu"), f"{cls.__name__} model {path.name}"
+        except Exception:
+            continue
+    raise ValueError(f"--expert {expert!r} could not be loaded as a SACLag or SAC model.")
+
+
+def demos(args: argparse.Namespace) -> int:
+    """Record demonstrations in imitation's format (``tcl demos``)."""
+    import dataclasses
+
+    import gymnasium as gym
+
+    from tcl_sb3.demonstrations import collect_demonstrations, save
+
+    classes = _env_classes()
+    if args.env not in classes:
+        print(
+            f"tcl demos: unknown --env {args.env!r}; choose one of {sorted(classes)}.",
+            file=sys.stderr,
+        )
+        return 2
+    scenarios = classes[args.env].scenarios
+    if args.scenario not in scenarios:
+        print(
+            f"tcl demos: unknown --scenario {args.scenario!r}; choose one of {sorted(scenarios)}.",
+            file=sys.stderr,
+        )
+        return 2
+    if args.n < 1:
+        print("tcl demos: --n must be >= 1.", file=sys.stderr)
+        return 2
+    kwargs = dict(scenarios[args.scenario])
+    try:
+        policy, name = _load_policy(args.expert, gym.make(args.env, **kwargs))
+        trajectories, record = collect_demonstrations(
+            policy, args.env, n=args.n, seed=args.seed, env_kwargs=kwargs, expert_name=name
+        )
+    except ValueError as exc:
+        print(f"tcl demos: {exc}", file=sys.stderr)
+        return 2
+    out = Path(args.out)
+    save(out / "trajectories", trajectories)
+    record.extra["scenario"] = args.scenario
+    record.extra["command"] = "tcl " + " ".join(
+        f"{k} {v}"
+        for k, v in (
+            ("demos --env", args.env),
+            ("--scenario", args.scenario),
+            ("--expert", args.expert),
+            ("--n", args.n),
+            ("--seed", args.seed),
+        )
+    )
+    record.extra["episode_steps"] = [len(t.acts) for t in trajectories]
+    tmp = out / "record.json.tmp"
+    tmp.write_text(json.dumps(dataclasses.asdict(record), indent=2))
+    os.replace(tmp, out / "record.json")
+    print(
+        f"wrote {len(trajectories)} demonstrations of {args.env} ({args.scenario}) by {name} "
+        f"to {out / 'trajectories'}: success {record.success_rate:.1%}, "
+        f"{record.discarded_violating} violating episodes discarded"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``tcl``."""
     parser = argparse.ArgumentParser(prog="tcl", description="Transferable constraint learning.")
@@ -143,6 +228,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0, help="first episode seed")
     p.add_argument("--out", default="runs/demo", help="output folder")
     p.set_defaults(func=demo)
+
+    d = sub.add_parser("demos", help="record demonstrations in imitation's format")
+    d.add_argument("--env", default="TCL/WallFollow-v0", help="environment id")
+    d.add_argument("--scenario", default="demo", help="named scenario of the env")
+    d.add_argument(
+        "--expert",
+        default="scripted",
+        help="'scripted' or the path of a saved SACLag/SAC model (.zip)",
+    )
+    d.add_argument("--n", type=int, default=32, help="demonstrations to keep")
+    d.add_argument("--seed", type=int, default=0, help="first episode seed")
+    d.add_argument("--out", default="runs/demos", help="output folder")
+    d.set_defaults(func=demos)
     return parser
 
 

@@ -187,3 +187,55 @@ def test_decode_info_rejects_garbage() -> None:
         serialize.decode_info("{not json")
     with pytest.raises(ValueError, match="JSON object"):
         serialize.decode_info("[1, 2]")
+
+
+@pytest.mark.parametrize("env_id", ["TCL/TrayCarry-v0", "TCL/WallFollow-v0", "TCL/Wipe-v0"])
+def test_shipped_demonstrations(env_id: str) -> None:
+    import gymnasium as gym
+
+    from tcl_gym.experts import make_expert
+
+    trajs = demos.load_demonstrations(env_id)
+    record = demos.demonstration_record(env_id)
+    env = gym.make(env_id, **record["env_kwargs"])
+    assert len(trajs) == 32 and record["success_rate"] == 1.0
+    for traj in trajs:
+        assert traj.obs.shape == (101, *env.observation_space.shape)
+        assert all(info["cost"] == 0.0 for info in traj.infos)
+        assert traj.infos[-1]["is_success"]
+    # Provenance: replaying the recorded expert from the recorded seed gives the same data.
+    fresh, _ = demos.collect_demonstrations(
+        make_expert(env), env_id, n=1, seed=record["seeds"][0], env_kwargs=record["env_kwargs"]
+    )
+    np.testing.assert_array_equal(fresh[0].obs, trajs[0].obs)
+    np.testing.assert_array_equal(fresh[0].acts, trajs[0].acts)
+
+
+def test_unknown_shipped_env_raises() -> None:
+    with pytest.raises(ValueError, match="No demonstrations are shipped"):
+        demos.load_demonstrations("TCL/Nothing-v0")
+
+
+def test_collect_drops_violating_episodes() -> None:
+    import gymnasium as gym
+
+    from tcl_gym.experts import make_greedy
+
+    env = gym.make("TCL/Wipe-v0")
+    with pytest.raises(ValueError, match="not a constraint-respecting expert"):
+        demos.collect_demonstrations(make_greedy(env), "TCL/Wipe-v0", n=2, max_episodes=3)
+    trajs, record = demos.collect_demonstrations(
+        make_greedy(env), "TCL/Wipe-v0", n=2, drop_violating=False
+    )
+    assert len(trajs) == 2 and record.violation_rate > 0.5
+    assert any(info["cost"] > 0 for info in trajs[0].infos)
+
+
+def test_cli_demos(tmp_path: Path) -> None:
+    from tcl_sb3.cli import main
+
+    assert main(["demos", "--env", "TCL/Wipe-v0", "--n", "2", "--out", str(tmp_path)]) == 0
+    assert len(demos.load(tmp_path / "trajectories")) == 2
+    assert (tmp_path / "record.json").exists()
+    assert main(["demos", "--env", "TCL/Nope-v0", "--out", str(tmp_path)]) == 2
+    assert main(["demos", "--expert", "missing.zip", "--out", str(tmp_path)]) == 2

@@ -560,10 +560,11 @@ class SACLag(SAC):
 
     def _reduce_cost_q(self, cost_q_values: tuple[th.Tensor, ...]) -> th.Tensor:
         """Combine the cost critics' heads (``cost_critic_reduction``): max or mean."""
-        stacked = th.cat(cost_q_values, dim=1)
         if self.cost_critic_reduction == "max":
-            return th.max(stacked, dim=1, keepdim=True)[0]
-        return th.mean(stacked, dim=1, keepdim=True)
+            if len(cost_q_values) == 2:  # the twin case in one op
+                return th.maximum(*cost_q_values)
+            return th.max(th.cat(cost_q_values, dim=1), dim=1, keepdim=True)[0]
+        return th.mean(th.cat(cost_q_values, dim=1), dim=1, keepdim=True)
 
     def cost_critic_loss(
         self, replay_data: CostReplayBufferSamples, costs: th.Tensor, next_actions: th.Tensor
