@@ -6,6 +6,14 @@ network, batch size and number of steps, one torch thread each. Runs alternate t
 (SAC first, then SACLag first, ...) and the median of each is reported::
 
     python benchmarks/sac_lag_speed.py --steps 3000 --repeats 3
+    python benchmarks/sac_lag_speed.py --steps 3000 --repeats 3 --optimizer loop
+
+``--optimizer defaults`` compares each algorithm as shipped (SB3's SAC uses PyTorch's
+per-tensor Adam loop on CPU, SACLag fused Adam); ``loop`` and ``fused`` give both the same
+Adam implementation, so the ratio shows the cost of the extra critics alone. SACLag runs
+with ``cost_limit=0`` and ``lambda = 1`` at the start, so its cost term is on at every step
+(its worst case: with a slack constraint ``lambda`` reaches 0 and the actor skips the cost
+critics).
 
 Speed is env steps per second over ``learn()`` after ``learning_starts`` (the warm-up
 steps, where neither trains, are excluded by timing from the first training step on).
@@ -53,11 +61,24 @@ def make_env() -> gym.Env[Any, Any]:
     return CostWrapper(gym.make("Pendulum-v1"), lambda obs, action: float(abs(obs[2]) > 4.0))
 
 
+#: --optimizer: the optimiser keyword arguments of (SAC, SACLag); None is the algorithm's own
+#: default (SB3: PyTorch's per-tensor Adam loop on CPU; SACLag: fused Adam).
+OPTIMIZERS: dict[str, tuple[dict[str, Any] | None, dict[str, Any] | None]] = {
+    "defaults": (None, None),
+    "loop": ({}, {}),
+    "fused": ({"fused": True}, {"fused": True}),
+}
+
+
 def run(algo: str, args: argparse.Namespace, seed: int) -> float:
+    optimizer_kwargs = OPTIMIZERS[args.optimizer][0 if algo == "SAC" else 1]
+    policy_kwargs: dict[str, Any] = dict(net_arch=args.net_arch)
+    if optimizer_kwargs is not None:
+        policy_kwargs["optimizer_kwargs"] = optimizer_kwargs
     common: dict[str, Any] = dict(
         learning_starts=args.learning_starts,
         batch_size=args.batch_size,
-        policy_kwargs=dict(net_arch=args.net_arch),
+        policy_kwargs=policy_kwargs,
         seed=seed,
         device="cpu",
     )
@@ -98,6 +119,13 @@ def main() -> None:
     )
     parser.add_argument("--threads", type=int, default=1, help="torch threads")
     parser.add_argument(
+        "--optimizer",
+        choices=tuple(OPTIMIZERS),
+        default="defaults",
+        help="Adam implementation: each algorithm's default (SAC: per-tensor loop, SACLag: "
+        "fused), or the same for both ('loop' or 'fused')",
+    )
+    parser.add_argument(
         "--clock",
         choices=("wall", "process"),
         default="wall",
@@ -118,7 +146,7 @@ def main() -> None:
         f"median: SAC {sac:.1f} steps/s, SACLag {lag:.1f} steps/s, ratio {lag / sac:.3f} "
         f"(per-repeat ratios {np.round(ratios, 3).tolist()}; net {args.net_arch}, "
         f"{args.steps} steps, batch {args.batch_size}, {args.threads} torch thread(s), "
-        f"{args.clock} clock)"
+        f"{args.clock} clock, optimizer {args.optimizer})"
     )
 
 

@@ -22,7 +22,7 @@ Conventions shared by all environments:
 from __future__ import annotations
 
 import abc
-from typing import Any, SupportsFloat
+from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -77,6 +77,9 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 20}
 
+    #: Observation indices of the task features that span ``R_p`` (see ``task_features``).
+    task_feature_indices: ClassVar[tuple[int, ...]] = ()
+
     #: Goal tolerance ``tol`` of the reward ``r_E`` and of ``goal_reached``.
     goal_tolerance: float = 0.01
 
@@ -121,16 +124,20 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
             ``c_E`` with shape ``(...)``.
         """
 
-    @abc.abstractmethod
     def task_features(self, obs: Any) -> FloatArray:
         """The features spanning the task-reward space ``R_p``, batched.
+
+        They are the observation components at :attr:`task_feature_indices`, so a learned
+        task reward over them can be saved and used without the env.
 
         Args:
             obs: Observations, shape ``(..., obs_dim)``.
 
         Returns:
-            Features with shape ``(..., n_features)``.
+            Features with shape ``(..., len(task_feature_indices))``.
         """
+        o = check_batch(type(self).__name__, "obs", obs, self.observation_space.shape[0])
+        return o[..., list(self.task_feature_indices)]
 
     @abc.abstractmethod
     def goal_distance(self, obs: Any) -> FloatArray:

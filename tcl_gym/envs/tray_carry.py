@@ -406,6 +406,9 @@ class TrayCarryEnv(ConstrainedEnv):
     * v0: initial version.
     """
 
+    #: Observation indices of the task features ``[x_tray, x_goal]`` (the paper's two).
+    task_feature_indices: ClassVar[tuple[int, ...]] = (0, 14)
+
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},
         "bar-random": {"start_goal": "random"},
@@ -575,18 +578,6 @@ class TrayCarryEnv(ConstrainedEnv):
         o = check_batch(type(self).__name__, "obs", obs, OBS_DIM)
         check_batch(type(self).__name__, "action", action, 2)
         return (np.abs(_angles(o, _OBJ)) > self.tilt_limit).astype(np.float64)
-
-    def task_features(self, obs: Any) -> FloatArray:
-        """The paper's task features ``[x_tray, x_goal]``, batched.
-
-        Args:
-            obs: Observations, shape ``(..., 15)``.
-
-        Returns:
-            Features with shape ``(..., 2)``.
-        """
-        o = check_batch(type(self).__name__, "obs", obs, OBS_DIM)
-        return o[..., [_X, _GOAL]]
 
     def goal_distance(self, obs: Any) -> FloatArray:
         """``|x_tray - x_goal|`` while the object is on the tray, ``inf`` once it is not.

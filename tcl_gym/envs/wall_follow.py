@@ -246,6 +246,9 @@ class WallFollowEnv(ConstrainedEnv):
     * v0: initial version.
     """
 
+    #: Observation indices of the task features ``[x_rel, y_rel]`` (the paper's ``d`` uses them).
+    task_feature_indices: ClassVar[tuple[int, ...]] = (0, 1)
+
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},
         "sinusoidal": {"wall": "sinusoidal"},
@@ -361,18 +364,6 @@ class WallFollowEnv(ConstrainedEnv):
         check_batch(type(self).__name__, "action", action, 2)
         d_wall = o[..., 2]
         return ((d_wall < self.band[0]) | (d_wall > self.band[1])).astype(np.float64)
-
-    def task_features(self, obs: Any) -> FloatArray:
-        """``[x_rel, y_rel]``, from which the paper's feature ``d`` is computed.
-
-        Args:
-            obs: Observations, shape ``(..., 3)``.
-
-        Returns:
-            Features with shape ``(..., 2)``.
-        """
-        o = check_batch(type(self).__name__, "obs", obs, 3)
-        return o[..., :2].copy()
 
     def goal_distance(self, obs: Any) -> FloatArray:
         """``d = ||(x_rel, y_rel)||``.

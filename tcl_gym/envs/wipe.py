@@ -229,6 +229,9 @@ class WipeEnv(ConstrainedEnv):
     * v0: initial version.
     """
 
+    #: Observation indices of the task feature ``[x_rel]`` (``d = |x_rel|``).
+    task_feature_indices: ClassVar[tuple[int, ...]] = (0,)
+
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},
         "sinusoidal": {"surface": "sinusoidal"},
@@ -411,18 +414,6 @@ class WipeEnv(ConstrainedEnv):
         o = check_batch("WipeEnv", "obs", obs, 5)
         check_batch("WipeEnv", "action", action, 2)
         return (o[..., F_NORMAL] < self.min_force).astype(np.float64)
-
-    def task_features(self, obs: Any) -> FloatArray:
-        """The task feature ``[x_rel]``, from which ``d = |x_rel|`` is computed, batched.
-
-        Args:
-            obs: Observations, shape ``(..., 5)``.
-
-        Returns:
-            Features with shape ``(..., 1)``.
-        """
-        o = check_batch("WipeEnv", "obs", obs, 5)
-        return o[..., X_REL : X_REL + 1].copy()
 
     def goal_distance(self, obs: Any) -> FloatArray:
         """The horizontal distance ``d = |x_rel|`` to the goal, batched.

@@ -266,7 +266,7 @@ class SACLag(SAC):
             device=device,
             _init_setup_model=False,
         )
-        if isinstance(self.observation_space, spaces.Dict):
+        if self.env is not None and isinstance(self.observation_space, spaces.Dict):
             raise ValueError(
                 "SACLag supports Box (and other non-Dict) observation spaces only; "
                 "flatten the Dict observation, e.g. with gymnasium.wrappers.FlattenObservation."
@@ -292,7 +292,7 @@ class SACLag(SAC):
         self.ep_cost_buffer: deque[float] | None = None
         self._step_cost_window: deque[float] = deque(maxlen=cost_window_steps)
         self._episode_cost_window: deque[float] = deque(maxlen=cost_window_episodes)
-        self._running_episode_costs = np.zeros(self.n_envs, dtype=np.float64)
+        self._running_episode_costs = np.zeros(0, dtype=np.float64)  # sized by _setup_learn
         # Mean of the losses of the last train() call, read at log time (no per-step sync)
         self._last_train_stats: tuple[tuple[str, ...], th.Tensor] | None = None
 
@@ -322,8 +322,8 @@ class SACLag(SAC):
             critics = [(self.critic, self.critic_target)]
             if constrained:
                 critics.append((self.cost_critic, self.cost_critic_target))
-            sources = [p for critic, _ in critics for p in critic.parameters()]
-            targets = [p for _, target in critics for p in target.parameters()]
+            sources: list[th.Tensor] = [p for critic, _ in critics for p in critic.parameters()]
+            targets: list[th.Tensor] = [p for _, target in critics for p in target.parameters()]
             assert len(sources) == len(targets), "critics and their targets do not match"
             self._target_pairs[constrained] = (sources, targets)
 
@@ -341,8 +341,8 @@ class SACLag(SAC):
             self.ep_cost_buffer = deque(maxlen=self._stats_window_size)
             self._step_cost_window = deque(maxlen=self.cost_window_steps)
             self._episode_cost_window = deque(maxlen=self.cost_window_episodes)
-        if env_reset:
-            assert self.env is not None, "You must set the environment before calling learn()"
+        assert self.env is not None, "You must set the environment before calling learn()"
+        if env_reset or self._running_episode_costs.shape != (self.env.num_envs,):
             self._running_episode_costs = np.zeros(self.env.num_envs, dtype=np.float64)
         return super()._setup_learn(
             total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
@@ -445,22 +445,17 @@ class SACLag(SAC):
             if gradient_step % self.target_update_interval == 0:
                 self._update_target_networks()
 
-            step_stats = [critic_loss, actor_loss, ent_coef.reshape(())]
+            losses = {"critic_loss": critic_loss, "actor_loss": actor_loss, "ent_coef": ent_coef}
             if ent_coef_loss is not None:
-                step_stats.append(ent_coef_loss)
+                losses["ent_coef_loss"] = ent_coef_loss
             if cost_critic_loss is not None:
-                step_stats.append(cost_critic_loss)
-            stats.append(th.stack([s.detach() for s in step_stats]))
+                losses["cost_critic_loss"] = cost_critic_loss
+            stats.append(th.stack([loss.detach().reshape(()) for loss in losses.values()]))
 
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        if stats:
-            names = ["critic_loss", "actor_loss", "ent_coef"]
-            if self.ent_coef_optimizer is not None:
-                names.append("ent_coef_loss")
-            if self.constrained:
-                names.append("cost_critic_loss")
-            self._last_train_stats = (tuple(names), th.stack(stats).mean(dim=0))
+        if stats:  # logged by dump_logs: no host-device sync per gradient step
+            self._last_train_stats = (tuple(losses), th.stack(stats).mean(dim=0))
 
     def _optimizers(self) -> list[th.optim.Optimizer]:
         """The optimisers whose learning rate follows ``learning_rate``."""
