@@ -19,6 +19,23 @@ from typing import Any
 import numpy as np
 
 
+class UsageError(Exception):
+    """A bad command-line option; ``main`` prints it and exits with status 2."""
+
+
+def scenario_kwargs(env_id: str, scenario: str) -> dict[str, Any]:
+    """Constructor arguments of a named scenario, or a :class:`UsageError` naming the choices."""
+    classes = _env_classes()
+    if env_id not in classes:
+        raise UsageError(f"unknown --env {env_id!r}; choose one of {sorted(classes)}.")
+    scenarios = classes[env_id].scenarios
+    if scenario not in scenarios:
+        raise UsageError(
+            f"unknown --scenario {scenario!r} for {env_id}; choose one of {sorted(scenarios)}."
+        )
+    return dict(scenarios[scenario])
+
+
 def _env_classes() -> dict[str, Any]:
     import gymnasium as gym
 
@@ -65,25 +82,9 @@ def demo(args: argparse.Namespace) -> int:
     from tcl_gym.experts import make_expert, make_greedy
     from tcl_sb3.evaluation import evaluate
 
-    classes = _env_classes()
-    if args.env not in classes:
-        print(
-            f"tcl demo: unknown --env {args.env!r}; choose one of {sorted(classes)}.",
-            file=sys.stderr,
-        )
-        return 2
-    scenarios = classes[args.env].scenarios
-    if args.scenario not in scenarios:
-        print(
-            f"tcl demo: unknown --scenario {args.scenario!r} for {args.env}; choose one of "
-            f"{sorted(scenarios)}.",
-            file=sys.stderr,
-        )
-        return 2
     if args.episodes < 1:
-        print("tcl demo: --episodes must be >= 1.", file=sys.stderr)
-        return 2
-    kwargs = dict(scenarios[args.scenario])
+        raise UsageError("--episodes must be >= 1.")
+    kwargs = scenario_kwargs(args.env, args.scenario)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
 
@@ -166,32 +167,16 @@ def demos(args: argparse.Namespace) -> int:
 
     from tcl_sb3.demonstrations import collect_demonstrations, save
 
-    classes = _env_classes()
-    if args.env not in classes:
-        print(
-            f"tcl demos: unknown --env {args.env!r}; choose one of {sorted(classes)}.",
-            file=sys.stderr,
-        )
-        return 2
-    scenarios = classes[args.env].scenarios
-    if args.scenario not in scenarios:
-        print(
-            f"tcl demos: unknown --scenario {args.scenario!r}; choose one of {sorted(scenarios)}.",
-            file=sys.stderr,
-        )
-        return 2
     if args.n < 1:
-        print("tcl demos: --n must be >= 1.", file=sys.stderr)
-        return 2
-    kwargs = dict(scenarios[args.scenario])
+        raise UsageError("--n must be >= 1.")
+    kwargs = scenario_kwargs(args.env, args.scenario)
     try:
         policy, name = _load_policy(args.expert, gym.make(args.env, **kwargs))
         trajectories, record = collect_demonstrations(
             policy, args.env, n=args.n, seed=args.seed, env_kwargs=kwargs, expert_name=name
         )
     except ValueError as exc:
-        print(f"tcl demos: {exc}", file=sys.stderr)
-        return 2
+        raise UsageError(str(exc)) from exc
     out = Path(args.out)
     save(out / "trajectories", trajectories)
     record.extra["scenario"] = args.scenario
@@ -248,7 +233,11 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``tcl`` console script."""
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
     args = build_parser().parse_args(argv)
-    code: int = args.func(args)
+    try:
+        code: int = args.func(args)
+    except UsageError as exc:
+        print(f"tcl {args.command}: {exc}", file=sys.stderr)
+        return 2
     return code
 
 

@@ -1,0 +1,80 @@
+"""Train the paper's rollout experts: SACLag on the ground-truth cost (the RCPO experts).
+
+For each 2D env, trains SACLag (MLP (64, 64), the paper's size) on the demonstration
+scenario with the ground-truth per-step cost ``info["cost"]`` and a per-step cost limit,
+and an unconstrained SAC with the same network and budget; evaluates both on
+``--episodes`` episodes of the demonstration scenario (deterministic actions) and prints a
+markdown table. Models are saved under ``--out/<env>/`` and can be turned into
+demonstrations with ``tcl demos --env <id> --expert <model.zip>``.
+
+Usage::
+
+    python benchmarks/train_experts.py --env TCL/WallFollow-v0 --steps 60000 --seeds 0 1 2
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+
+import gymnasium as gym
+import torch
+from stable_baselines3 import SAC
+
+import tcl_gym
+from tcl_sb3 import SACLag
+from tcl_sb3.evaluation import evaluate
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--env", action="append", help="env id (repeatable); default all 2D")
+    parser.add_argument("--steps", type=int, default=60_000)
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0])
+    parser.add_argument("--cost-limit", type=float, default=0.005)
+    parser.add_argument("--episodes", type=int, default=200)
+    parser.add_argument("--no-sac", action="store_true", help="skip the unconstrained SAC")
+    parser.add_argument("--out", default="runs/experts")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+
+    rows = []
+    for env_id in args.env or tcl_gym.ENV_IDS_2D:
+        name = env_id.split("/")[1]
+        for seed in args.seeds:
+            algos: list[tuple[str, type]] = [("SACLag", SACLag)]
+            if not args.no_sac:
+                algos.append(("SAC", SAC))
+            for label, cls in algos:
+                kwargs = {"cost_limit": args.cost_limit} if cls is SACLag else {}
+                model = cls(
+                    "MlpPolicy",
+                    gym.make(env_id),
+                    policy_kwargs={"net_arch": [64, 64]},
+                    seed=seed,
+                    device="cpu",
+                    **kwargs,
+                )
+                start = time.perf_counter()
+                model.learn(args.steps)
+                seconds = time.perf_counter() - start
+                path = Path(args.out) / name / f"{label.lower()}_seed{seed}.zip"
+                model.save(path)
+                m = evaluate(model, env_id, n_episodes=args.episodes, seed=10_000)
+                row = {"env": env_id, "algo": label, "seed": seed, "steps": args.steps,
+                       "train_seconds": seconds, "model": str(path), **m.as_dict()}
+                rows.append(row)
+                print(
+                    f"| {env_id} | {label} | {seed} | {args.steps} | {seconds:.0f} | "
+                    f"{m.task_success_rate:.1%} | {m.goal_completion_rate:.1%} | "
+                    f"{m.violation_rate:.2%} |",
+                    flush=True,
+                )
+                with open(Path(args.out) / "results.json", "w") as fh:
+                    json.dump(rows, fh, indent=2)
+
+
+if __name__ == "__main__":
+    main()
