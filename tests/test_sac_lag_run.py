@@ -135,6 +135,22 @@ def test_modes_run(cost_limit_type: str, lagrange_update: str) -> None:
         assert measured == pytest.approx(np.mean(list(model.ep_cost_buffer or [])[-10:]))
 
 
+def test_per_episode_multiplier_steps_once_per_finished_episode() -> None:
+    record = RecordLambda()
+    model = SACLag(
+        "MlpPolicy",
+        make_toy(episode_length=10),
+        cost_limit=0.0,
+        cost_limit_type="per_episode",
+        lagrange_lr=0.01,
+        **TINY,
+    )
+    model.learn(100, callback=record)
+    changes = sum(a != b for a, b in zip(record.lambdas, record.lambdas[1:], strict=False))
+    # training starts after step 20: episodes 3..10 end while it runs
+    assert 5 <= changes <= 8
+
+
 def test_episode_cost_statistics_match_the_rollouts() -> None:
     class CollectCosts(BaseCallback):
         def __init__(self) -> None:

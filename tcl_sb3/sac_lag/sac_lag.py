@@ -95,9 +95,10 @@ class SACLag(SAC):
         lagrange_update: ``"gradient"`` (projected gradient step with ``lagrange_lr``) or
             ``"pid"`` (PID Lagrangian of Stooke et al. 2020 with ``pid_kp/ki/kd``).
         lagrange_lr: Step size of the ``"gradient"`` multiplier update, independent of the
-            networks' ``learning_rate``. One step is made per :meth:`train` call; the
-            error it multiplies is in the constraint's unit, so lower it for
-            ``"per_episode"`` limits (e.g. divide it by the episode length).
+            networks' ``learning_rate``. One step is made per :meth:`train` call that has
+            new measurements (every call for ``"per_step"``; after each finished episode
+            for ``"per_episode"``); the error ``J_c - cost_limit`` it multiplies is in the
+            constraint's unit, so scale it with the limit.
         initial_lagrange_multiplier: ``lambda`` before the first update, >= 0.
         lambda_max: Optional cap on ``lambda`` (``None``: no cap).
         pid_kp: Proportional gain of the ``"pid"`` update.
@@ -137,7 +138,8 @@ class SACLag(SAC):
             ``ep_cost_mean``, success rate).
         tensorboard_log: Tensorboard log directory (``None``: no tensorboard).
         policy_kwargs: Keyword arguments of the policy (e.g. ``net_arch``,
-            ``n_cost_critics``).
+            ``n_cost_critics``; its ``optimizer_kwargs`` default to fused Adam, see
+            :class:`SACLagPolicy`).
         verbose: 0 silent, 1 info, 2 debug.
         seed: Seed of the random generators.
         device: PyTorch device (``"auto"``: GPU if available).
@@ -293,6 +295,8 @@ class SACLag(SAC):
         self._step_cost_window: deque[float] = deque(maxlen=cost_window_steps)
         self._episode_cost_window: deque[float] = deque(maxlen=cost_window_episodes)
         self._running_episode_costs = np.zeros(0, dtype=np.float64)  # sized by _setup_learn
+        # Measurements (transitions or episodes) not yet used by a multiplier update
+        self._new_cost_measurements = 0
         # Mean of the losses of the last train() call, read at log time (no per-step sync)
         self._last_train_stats: tuple[tuple[str, ...], th.Tensor] | None = None
 
@@ -341,6 +345,7 @@ class SACLag(SAC):
             self.ep_cost_buffer = deque(maxlen=self._stats_window_size)
             self._step_cost_window = deque(maxlen=self.cost_window_steps)
             self._episode_cost_window = deque(maxlen=self.cost_window_episodes)
+            self._new_cost_measurements = 0
         assert self.env is not None, "You must set the environment before calling learn()"
         if env_reset or self._running_episode_costs.shape != (self.env.num_envs,):
             self._running_episode_costs = np.zeros(self.env.num_envs, dtype=np.float64)
@@ -364,7 +369,10 @@ class SACLag(SAC):
         assert self.ep_cost_buffer is not None, "_setup_learn() was not called"
         costs = costs_from_infos(infos, required=self.constrained).astype(np.float64)
         # The sample of E_pi[c(s, a)] of Eq. (crl), per-step form (NaN: env without a cost)
-        self._step_cost_window.extend(costs[np.isfinite(costs)].tolist())
+        finite_costs = costs[np.isfinite(costs)].tolist()
+        self._step_cost_window.extend(finite_costs)
+        if self.cost_limit_type == "per_step":
+            self._new_cost_measurements += len(finite_costs)
         self._running_episode_costs += costs
         if dones is not None:
             for idx in np.flatnonzero(dones):
@@ -373,6 +381,8 @@ class SACLag(SAC):
                 if math.isfinite(episode_cost):
                     self.ep_cost_buffer.append(episode_cost)
                     self._episode_cost_window.append(episode_cost)
+                    if self.cost_limit_type == "per_episode":
+                        self._new_cost_measurements += 1
 
     def dump_logs(self) -> None:
         """Record the cost statistics and the last losses, then write SB3's logs."""
@@ -400,12 +410,14 @@ class SACLag(SAC):
         self.policy.set_training_mode(True)
         self._update_learning_rate(self._optimizers())
 
-        # Outer min over lambda of Eq. (crl), once per call, from the rollouts' measured cost
+        # Outer min over lambda of Eq. (crl): one step per call that has new measurements
+        # (every call for "per_step", after each finished episode for "per_episode")
         lagrange_multiplier = 0.0
         if self.constrained:
             measured = self.measured_cost()
-            if measured is not None:
+            if measured is not None and self._new_cost_measurements > 0:
                 self.update_lagrange_multiplier(measured)
+                self._new_cost_measurements = 0
             lagrange_multiplier = self.lagrange.value
 
         stats: list[th.Tensor] = []
