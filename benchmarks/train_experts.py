@@ -63,8 +63,15 @@ def main() -> None:
                 path = Path(args.out) / name / f"{label.lower()}_seed{seed}.zip"
                 model.save(path)
                 m = evaluate(model, env_id, n_episodes=args.episodes, seed=10_000)
-                row = {"env": env_id, "algo": label, "seed": seed, "steps": args.steps,
-                       "train_seconds": seconds, "model": str(path), **m.as_dict()}
+                row = {
+                    "env": env_id,
+                    "algo": label,
+                    "seed": seed,
+                    "steps": args.steps,
+                    "train_seconds": seconds,
+                    "model": str(path),
+                    **m.as_dict(),
+                }
                 rows.append(row)
                 print(
                     f"| {env_id} | {label} | {seed} | {args.steps} | {seconds:.0f} | "
