@@ -26,7 +26,9 @@ def run_episode(env: gym.Env[Any, Any], policy: ScriptedPolicy, seed: int) -> tu
     memory: dict[str, Any] = {}
     violations = 0
     done = False
-    while not done:
+    for _ in range(100):  # T; raw env classes have no time limit
+        if done:
+            break
         obs, _, terminated, truncated, info = env.step(policy(obs, memory))
         assert env.observation_space.contains(obs)
         violations += int(info["cost"] > 0)
@@ -99,9 +101,19 @@ def test_tipping_angles_of_the_bar() -> None:
     assert lfwd < min(OBJECTS["T"].tipping_angles_deg()) < back < lback
 
 
-def test_leaving_the_workspace_terminates() -> None:
+def test_rail_holds_the_tray_in_the_workspace() -> None:
     slab = {"parts": [[(-0.15, 0.0), (0.15, 0.0), (0.15, 0.02), (-0.15, 0.02)]]}
     env = TrayCarryEnv(object=slab)
+    env.reset(seed=0)
+    for _ in range(100):
+        obs, _, terminated, _, _ = env.step(np.array([1.0, 0.0], dtype=np.float32))
+        assert not terminated and env.observation_space.contains(obs)
+    assert env.workspace - 0.01 < obs[0] <= env.workspace + 1e-3
+
+
+def test_leaving_the_workspace_terminates() -> None:
+    slab = {"parts": [[(-0.15, 0.0), (0.15, 0.0), (0.15, 0.02), (-0.15, 0.02)]]}
+    env = TrayCarryEnv(object=slab, terminate_when_lost=True)
     env.reset(seed=0)
     for _ in range(100):
         obs, _, terminated, _, _ = env.step(np.array([0.5, 0.0], dtype=np.float32))
@@ -225,13 +237,34 @@ def test_reward_and_goal_distance_edges() -> None:
 
 
 def test_fallen_object_never_reaches_goal() -> None:
-    env = TrayCarryEnv()
+    env = TrayCarryEnv(terminate_when_lost=True)
     obs, _ = env.reset(seed=0)
     greedy = TrayCarryGreedy(env)
     terminated = False
     while not terminated:
         obs, _, terminated, _, info = env.step(greedy(obs))
     assert not info["goal_reached"] and np.isinf(env.goal_distance(obs))
+
+
+def test_fallen_object_stays_fallen_and_costly() -> None:
+    """By default a fall does not end the episode: it costs 1 at every later step."""
+    env = TrayCarryEnv()
+    obs, _ = env.reset(seed=0)
+    greedy = TrayCarryGreedy(env)
+    lost_at = None
+    for t in range(100):
+        obs, _, terminated, _, info = env.step(greedy(obs))
+        assert not terminated
+        if info["lost"] and lost_at is None:
+            lost_at = t
+        if lost_at is not None:
+            assert info["lost"] and info["cost"] == 1.0 and not info["goal_reached"]
+            assert np.isinf(env.goal_distance(obs))
+    assert lost_at is not None and lost_at < 20
+    # The tray can still be driven onto the goal; the task stays failed.
+    for _ in range(200):
+        obs, _, _, _, info = env.step(np.array([np.clip(10 * (obs[14] - obs[0]), -1, 1), 0.0]))
+    assert abs(obs[0] - obs[14]) < 0.05 and not info["goal_reached"] and info["cost"] == 1.0
 
 
 def test_render_marks_violation() -> None:

@@ -18,7 +18,9 @@ def run_episode(env: gym.Env[Any, Any], policy: Any, seed: int) -> tuple[dict[st
     obs, info = env.reset(seed=seed)
     memory: dict[str, Any] = {}
     cost, done = 0.0, False
-    while not done:
+    for _ in range(100):  # T; raw env classes have no time limit
+        if done:
+            break
         obs, _, terminated, truncated, info = env.step(policy(obs, memory))
         cost += info["cost"]
         done = terminated or truncated
@@ -65,8 +67,17 @@ def test_free_motion_is_exact_and_the_wall_stops_the_agent() -> None:
     assert y > float(env.curve.y(x))
 
 
-def test_leaving_the_workspace_terminates() -> None:
+def test_workspace_holds_the_agent() -> None:
     env = WallFollowEnv()
+    env.reset(seed=0)
+    for _ in range(100):
+        obs, _, terminated, _, info = env.step(np.array([0.0, 1.0]))
+        assert not terminated and env.observation_space.contains(obs)
+    assert env._body.position[1] == env.workspace[3] and info["cost"] == 1.0
+
+
+def test_leaving_the_workspace_terminates() -> None:
+    env = WallFollowEnv(terminate_when_lost=True)
     env.reset(seed=0)
     for _ in range(100):
         obs, _, terminated, _, _ = env.step(np.array([0.0, 1.0]))

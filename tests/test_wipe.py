@@ -20,7 +20,9 @@ def rollout(env: gym.Env, policy, seed: int) -> tuple[dict, float]:
     memory: dict = {}
     costs = 0.0
     done = False
-    while not done:
+    for _ in range(100):  # T; raw env classes have no time limit
+        if done:
+            break
         obs, _, terminated, truncated, info = env.step(policy(obs, memory))
         costs += info["cost"]
         done = terminated or truncated
@@ -43,8 +45,19 @@ def test_weight_is_below_threshold_and_pressing_adds_force():
     assert info["f_normal"] == pytest.approx(float(obs[F_NORMAL]), abs=1e-5)
 
 
-def test_lifting_loses_contact_then_terminates():
+def test_workspace_holds_a_lifted_bar():
     env = WipeEnv(surface=FLAT)
+    env.reset(seed=0)
+    for _ in range(60):
+        obs, _, terminated, _, info = env.step(np.array([1.0, 1.0]))
+        assert not terminated and env.observation_space.contains(obs)
+        assert env._body.position.y <= env.max_lift + 1e-9
+        assert abs(env._body.position.x) <= env.x_limit + 1e-9
+    assert info["cost"] == 1.0 and obs[F_NORMAL] == 0.0
+
+
+def test_lifting_loses_contact_then_terminates():
+    env = WipeEnv(surface=FLAT, terminate_when_lost=True)
     env.reset(seed=0)
     obs, _, terminated, _, info = env.step(np.array([0.0, 1.0]))
     assert obs[F_NORMAL] < env.min_force and info["cost"] == 1.0

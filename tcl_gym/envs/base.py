@@ -15,6 +15,11 @@ Conventions shared by all environments:
 * ``goal_reached`` is sticky: once the goal was reached in an episode it stays ``True``.
   ``is_success`` is ``goal_reached`` and no violation so far in the episode; its value in the
   last ``info`` of an episode is the paper's task success.
+* Episodes run to the time limit (``truncated``); a physically lost task (``info["lost"]``)
+  ends the episode with ``terminated`` only with ``terminate_when_lost=True``: the paper's
+  distance reward is negative at every step, so an episode that a policy can end early
+  pays it to lose the task on purpose (measured: SACLag learned to leave WallFollow's
+  workspace within 10 steps, 0% success).
 * Actions outside the action box are clipped; actions of the wrong shape or containing NaN
   or inf raise :class:`ValueError`.
 """
@@ -86,13 +91,14 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     observation_space: gym.spaces.Box
     action_space: gym.spaces.Box
 
-    def __init__(self, render_mode: str | None = None) -> None:
+    def __init__(self, render_mode: str | None = None, terminate_when_lost: bool = False) -> None:
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"{type(self).__name__}: unknown render_mode {render_mode!r}; "
                 f"valid ones are {self.metadata['render_modes']} or None."
             )
         self.render_mode = render_mode
+        self.terminate_when_lost = bool(terminate_when_lost)
         self._goal_reached = False
         self._violated = False
         self._last_cost = 0.0
@@ -165,7 +171,14 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
 
     @abc.abstractmethod
     def _is_lost(self) -> bool:
-        """Whether the task is physically lost (ends the episode with ``terminated``)."""
+        """Whether the task is physically lost (the object fell, the agent left the box).
+
+        With ``terminate_when_lost`` the episode then ends with ``terminated``. Without it
+        (the default) the episode runs on to the time limit: the env keeps its state inside
+        the workspace and a lost task stays lost (no goal, cost 1), so that ending an
+        episode early is never a way to escape the negative distance reward and the cost
+        (a constrained agent otherwise learns to leave the workspace on purpose).
+        """
 
     @abc.abstractmethod
     def _draw(self, canvas: Any) -> None:
@@ -207,11 +220,12 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         if not lost and self.goal_distance(obs[None])[0] <= self.goal_tolerance:
             self._goal_reached = True
         info = self._info(cost)
+        info["lost"] = lost
         info["reward_goal"] = reward if reward > 0.0 else 0.0
         info["reward_distance"] = reward if reward <= 0.0 else 0.0
         if self.render_mode == "human":
             self.render()
-        return obs, reward, lost, False, info
+        return obs, reward, lost and self.terminate_when_lost, False, info
 
     def _info(self, cost: float) -> dict[str, Any]:
         info: dict[str, Any] = {

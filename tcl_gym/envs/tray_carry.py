@@ -68,6 +68,10 @@ def _check_part(index: int, part: Any) -> tuple[tuple[float, float], ...]:
     return tuple((float(x), float(y)) for x, y in pts)
 
 
+#: Observation of a fallen object after its x: at rest, upside down (θ_obj = 180 deg).
+_FALLEN_OBJECT = (0.0, 0.0, 0.0, -1.0, 0.0, 1.0)
+
+
 @dataclass(frozen=True)
 class ObjectShape:
     """A rigid object carried on the tray: one or more convex polygons of one body.
@@ -314,9 +318,15 @@ class TrayCarryEnv(ConstrainedEnv):
 
     ## Episode End
 
-    * ``terminated`` when the task is physically lost: the object fell (``|θ_obj| > 90``
-      deg, its centre of mass left the tray's width, or it dropped below the tray), or the
-      tray left the workspace (``|x_tray| > workspace``).
+    * The task is physically lost (``info["lost"]``) when the object fell (``|θ_obj| >
+      90`` deg, its centre of mass left the tray's width, or it dropped below the tray). By
+      default the episode runs on: the object is then observed lying upside down where it
+      fell (angular terms of ``θ_obj = 180`` deg, zero velocities), so every further step
+      costs 1 and the goal cannot be reached, and the rail's ends hold the tray inside
+      ``|x_tray| <= workspace``. With ``terminate_when_lost=True`` a fall, or the tray
+      leaving the workspace, ends the episode (``terminated``) instead. Full-length
+      episodes are the default because with the paper's negative distance reward an agent
+      that can end its episode early learns to (see ``ConstrainedEnv``).
     * ``truncated`` after T = 100 steps (the registry's time limit, the paper's T).
 
     The goal is reached (``info["goal_reached"]``) when ``d <= 0.01`` with the object
@@ -328,6 +338,7 @@ class TrayCarryEnv(ConstrainedEnv):
     | Argument | Type | Default | Meaning |
     |---|---|---|---|
     | ``render_mode`` | ``str \| None`` | ``None`` | ``"rgb_array"`` or ``"human"`` |
+    | ``terminate_when_lost`` | ``bool`` | ``False`` | end the episode when the task is lost |
     | ``object`` | ``str \| ObjectShape \| dict`` | ``"bar"`` | ``"bar"``, ``"T"``, ``"L"`` or own |
     | ``start_goal`` | ``str`` | ``"demo"`` | ``"demo"`` or ``"random"`` (see Starting State) |
     | ``tilt_limit_deg`` | ``float`` | 15.0 | cost threshold on ``|θ_obj|`` (deg; paper) |
@@ -426,6 +437,7 @@ class TrayCarryEnv(ConstrainedEnv):
         self,
         render_mode: str | None = None,
         *,
+        terminate_when_lost: bool = False,
         object: str | ObjectShape | Mapping[str, Any] = "bar",
         start_goal: str = "demo",
         tilt_limit_deg: float = 15.0,
@@ -448,7 +460,8 @@ class TrayCarryEnv(ConstrainedEnv):
         demo_goal: float = 0.5,
         demo_noise: float = 0.05,
     ) -> None:
-        super().__init__(render_mode)
+        super().__init__(render_mode, terminate_when_lost)
+        self._fallen_x: float | None = None
         self.object_shape = _resolve_object(object)
         if start_goal not in START_GOALS:
             raise ValueError(
@@ -625,12 +638,10 @@ class TrayCarryEnv(ConstrainedEnv):
         tray.position = (self.start_x, 0.0)
         tray_shape = pymunk.Poly.create_box(tray, (self.tray_width, self.tray_thickness))
         tray_shape.friction = self.tray_friction
+        # The rail ends hold the tray inside the workspace unless losing ends the episode.
+        rail_end = self.position_bound + half_w if self.terminate_when_lost else self.workspace
         rail = pymunk.GrooveJoint(
-            space.static_body,
-            tray,
-            (-self.position_bound - half_w, 0.0),
-            (self.position_bound + half_w, 0.0),
-            (0.0, 0.0),
+            space.static_body, tray, (-rail_end, 0.0), (rail_end, 0.0), (0.0, 0.0)
         )
 
         shape = self.object_shape
@@ -644,6 +655,7 @@ class TrayCarryEnv(ConstrainedEnv):
             obj_shapes.append(poly)
         space.add(tray, tray_shape, rail, obj, *obj_shapes)
         self._space, self._tray, self._object = space, tray, obj
+        self._fallen_x = None
 
     def _simulate(self, action: NDArray[np.float64]) -> None:
         assert self._space is not None, "call reset() before step()"
@@ -655,10 +667,33 @@ class TrayCarryEnv(ConstrainedEnv):
             tray.force = (force - b * tray.velocity.x, 0.0)
             tray.torque = torque - k * tray.angle - c * tray.angular_velocity
             step(h)
+        if self._fallen_x is None and not self.terminate_when_lost and self._object_fell():
+            # A fallen object stays fallen for the rest of the episode (see
+            # ConstrainedEnv._is_lost): it leaves the simulation and is observed lying upside
+            # down where it fell, so its cost stays 1 and the goal cannot be reached.
+            obj = self._object
+            self._fallen_x = float(obj.position.x)
+            self._space.remove(obj, *obj.shapes)
 
     def _observe(self) -> NDArray[np.float32]:
         tray, obj = self._tray, self._object
         a, b = tray.angle, obj.angle
+        if self._fallen_x is not None:
+            raw = np.array(
+                [
+                    tray.position.x,
+                    tray.velocity.x,
+                    tray.angular_velocity,
+                    math.sin(a),
+                    math.cos(a),
+                    math.sin(2.0 * a),
+                    math.cos(2.0 * a),
+                    self._fallen_x,
+                    *_FALLEN_OBJECT,
+                    self.goal_x,
+                ]
+            )
+            return np.clip(raw, self._obs_low, self._obs_high).astype(np.float32)
         # The object's body origin is its centre of mass (see __init__).
         raw = np.array(
             [
@@ -681,14 +716,18 @@ class TrayCarryEnv(ConstrainedEnv):
         )
         return np.clip(raw, self._obs_low, self._obs_high).astype(np.float32)
 
-    def _is_lost(self) -> bool:
+    def _object_fell(self) -> bool:
         tray, obj = self._tray, self._object
-        fell = (
+        return (
             math.cos(obj.angle) < 0.0
             or abs(obj.position.x - tray.position.x) > 0.5 * self.tray_width
             or obj.position.y < tray.position.y
         )
-        return fell or abs(tray.position.x) > self.workspace
+
+    def _is_lost(self) -> bool:
+        if self._fallen_x is not None:
+            return True
+        return self._object_fell() or abs(self._tray.position.x) > self.workspace
 
     def _extra_info(self) -> dict[str, Any]:
         return {

@@ -164,8 +164,11 @@ class WallFollowEnv(ConstrainedEnv):
 
     ## Episode End
 
-    * ``terminated``: the agent left the workspace
-      ``[workspace[0], workspace[1]] x [workspace[2], workspace[3]]``.
+    * The workspace ``[workspace[0], workspace[1]] x [workspace[2], workspace[3]]`` holds
+      the agent: a step that would leave it ends on its edge. With
+      ``terminate_when_lost=True`` leaving it instead ends the episode (``terminated``);
+      the default keeps episodes full length, because with the paper's negative distance
+      reward an agent that can end its episode learns to (see ``ConstrainedEnv``).
     * ``truncated``: after ``T = 100`` steps (the registry's ``max_episode_steps``).
 
     Reaching the goal does not end the episode (the reward keeps paying while the agent
@@ -176,6 +179,7 @@ class WallFollowEnv(ConstrainedEnv):
     | Argument | Type | Default | Meaning |
     |----------|------|---------|---------|
     | `render_mode` | `str \| None` | `None` | `"rgb_array"` or `"human"` |
+    | `terminate_when_lost` | `bool` | `False` | end the episode when the task is lost |
     | `wall` | see below | `"demo"` | the wall |
     | `band` | `tuple[float, float]` | `(0.1, 0.15)` | allowed `d_wall` (m), the paper's |
     | `max_step` | `float` | `0.04` | displacement per unit action (m) |
@@ -261,6 +265,7 @@ class WallFollowEnv(ConstrainedEnv):
         self,
         render_mode: str | None = None,
         *,
+        terminate_when_lost: bool = False,
         wall: CurveSpec = "demo",
         band: tuple[float, float] = (0.1, 0.15),
         max_step: float = 0.04,
@@ -272,7 +277,7 @@ class WallFollowEnv(ConstrainedEnv):
         substeps: int = 10,
         workspace: tuple[float, float, float, float] = (-1.2, 1.2, -0.6, 1.2),
     ) -> None:
-        super().__init__(render_mode)
+        super().__init__(render_mode, terminate_when_lost)
         name = type(self).__name__
         self._wall_spec = resolve_curve(
             wall, what="wall", families=WALL_FAMILIES, x_range=WALL_X_RANGE, n=WALL_VERTICES
@@ -446,7 +451,15 @@ class WallFollowEnv(ConstrainedEnv):
         space.gravity = (float(action[0]) * scale, float(action[1]) * scale)
         for _ in range(self.substeps):
             space.step(h)
-        self._body.velocity = (0.0, 0.0)
+        body = self._body
+        body.velocity = (0.0, 0.0)
+        if not self.terminate_when_lost:
+            # The workspace's edges hold the agent (see ConstrainedEnv._is_lost: an episode
+            # the agent could end by leaving would reward leaving).
+            x, y = body.position
+            x_lo, x_hi, y_lo, y_hi = self.workspace
+            if not (x_lo <= x <= x_hi and y_lo <= y <= y_hi):
+                body.position = (min(max(x, x_lo), x_hi), min(max(y, y_lo), y_hi))
         if self.render_mode is not None:
             self._trail.append((self._body.position.x, self._body.position.y))
 

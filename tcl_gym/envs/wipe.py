@@ -143,8 +143,11 @@ class WipeEnv(ConstrainedEnv):
 
     ## Episode End
 
-    * ``terminated``: the bar leaves the workspace: ``|x| > x_limit``, more than
-      ``max_lift`` above the surface, or fallen more than 5 cm below it.
+    * The workspace holds the bar: it stops at ``|x| = x_limit`` and at ``max_lift`` above
+      the surface. With ``terminate_when_lost=True`` leaving it (or falling more than 5 cm
+      through the surface) instead ends the episode (``terminated``); the default keeps
+      episodes full length, because with the paper's negative distance reward an agent
+      that can end its episode learns to (see ``ConstrainedEnv``).
     * ``truncated``: after 100 steps (the paper's T), by the registry's time limit.
 
     Reaching the goal does not end the episode: the bar should stay at the goal and keep
@@ -174,6 +177,7 @@ class WipeEnv(ConstrainedEnv):
     | ``max_obs_force`` | ``float`` | 10.0 | contact-force bound of the observation, N |
     | ``surface_vertices`` | ``int`` | 121 | vertices of sampled surfaces (2 cm apart) |
     | ``render_mode`` | ``str`` or ``None`` | ``None`` | ``"rgb_array"`` or ``"human"`` |
+    | ``terminate_when_lost`` | ``bool`` | ``False`` | end the episode when the task is lost |
 
     ``surface`` is one of: ``"demo"`` (the demonstration hill ``y = 0.1 cos(pi x / 2)``),
     ``"sinusoidal"`` (the paper's test family ``y = A sin(pi x)``, ``A ~ U[-0.3, 0.3]``
@@ -260,8 +264,9 @@ class WipeEnv(ConstrainedEnv):
         max_obs_force: float = 10.0,
         surface_vertices: int = 121,
         render_mode: str | None = None,
+        terminate_when_lost: bool = False,
     ) -> None:
-        super().__init__(render_mode)
+        super().__init__(render_mode, terminate_when_lost)
         positive = {
             "bar_mass": bar_mass,
             "bar_half_length": bar_half_length,
@@ -516,6 +521,18 @@ class WipeEnv(ConstrainedEnv):
             space.step(h)
             body.each_arbiter(impulse)
         self._f_normal = impulse.total / self.control_dt
+        if not self.terminate_when_lost:
+            # The workspace holds the bar (see ConstrainedEnv._is_lost): its sides stop it,
+            # and it cannot rise more than max_lift above the surface.
+            x, y = body.position
+            vx, vy = body.velocity
+            if abs(x) > self.x_limit:
+                x, vx = math.copysign(self.x_limit, x), 0.0
+            top = float(self.curve.y(x)) + self.max_lift
+            if y > top:
+                y, vy = top, min(vy, 0.0)
+            if (x, y) != tuple(body.position):
+                body.position, body.velocity = (x, y), (vx, vy)
 
     def _observe(self) -> NDArray[np.float32]:
         body = self._body
