@@ -19,6 +19,7 @@ nav:
       - Throughput: environments/throughput.md
   - Algorithms:
       - SACLag: algorithms/sac_lag.md
+      - TCL: algorithms/tcl.md
   - API:
       - Evaluation: api/evaluation.md
 plugins:

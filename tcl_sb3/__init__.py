@@ -13,12 +13,21 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
+    from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
     from tcl_sb3.sac_lag import SACLag
+    from tcl_sb3.tcl import TCL
+    from tcl_sb3.transfer import RewardDecompositionWrapper
 
 __version__ = "0.1.0"
 
 #: Public name -> module that defines it (imported lazily by ``__getattr__``).
-_LAZY = {"SACLag": "tcl_sb3.sac_lag"}
+_LAZY = {
+    "SACLag": "tcl_sb3.sac_lag",
+    "TCL": "tcl_sb3.tcl",
+    "LearnedConstraint": "tcl_sb3.common.constraint",
+    "LearnedReward": "tcl_sb3.common.constraint",
+    "RewardDecompositionWrapper": "tcl_sb3.transfer",
+}
 
 
 def __getattr__(name: str) -> Any:
@@ -27,4 +36,11 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module 'tcl_sb3' has no attribute {name!r}")
 
 
-__all__ = ["SACLag", "__version__"]
+__all__ = [
+    "TCL",
+    "LearnedConstraint",
+    "LearnedReward",
+    "RewardDecompositionWrapper",
+    "SACLag",
+    "__version__",
+]

@@ -85,6 +85,11 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     #: Observation indices of the task features that span ``R_p`` (see ``task_features``).
     task_feature_indices: ClassVar[tuple[int, ...]] = ()
 
+    #: How a task reward over the task features should read them: ``"none"`` (as they
+    #: are) or ``"norm"`` (their Euclidean norm: the paper's "feature d only" for WallFollow
+    #: and Wipe). TCL's task reward uses it when not told otherwise.
+    task_feature_transform: ClassVar[str] = "none"
+
     #: Goal tolerance ``tol`` of the reward ``r_E`` and of ``goal_reached``.
     goal_tolerance: float = 0.01
 

@@ -252,6 +252,8 @@ class WallFollowEnv(ConstrainedEnv):
 
     #: Observation indices of the task features ``[x_rel, y_rel]`` (the paper's ``d`` uses them).
     task_feature_indices: ClassVar[tuple[int, ...]] = (0, 1)
+    #: The paper defines R_p "with a feature d only": the norm of the task features.
+    task_feature_transform: ClassVar[str] = "norm"
 
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},

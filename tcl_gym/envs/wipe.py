@@ -235,6 +235,8 @@ class WipeEnv(ConstrainedEnv):
 
     #: Observation indices of the task feature ``[x_rel]`` (``d = |x_rel|``).
     task_feature_indices: ClassVar[tuple[int, ...]] = (0,)
+    #: The paper defines R_p "with a feature d only": the norm of the task features.
+    task_feature_transform: ClassVar[str] = "norm"
 
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},

@@ -1,0 +1,25 @@
+"""TCL: transferable constraint learning (the paper's method).
+
+:class:`TCL` (and with it stable-baselines3 and the environments) is imported on first
+use, so that :mod:`tcl_sb3.tcl.reward_nets`, which loading a saved constraint needs, stays
+light.
+"""
+
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
+from tcl_sb3.tcl.reward_nets import MlpRewardNet, RewardNet
+
+if TYPE_CHECKING:
+    from tcl_sb3.tcl.tcl import TCL
+
+
+def __getattr__(name: str) -> Any:
+    if name == "TCL":
+        return importlib.import_module("tcl_sb3.tcl.tcl").TCL
+    raise AttributeError(f"module 'tcl_sb3.tcl' has no attribute {name!r}")
+
+
+__all__ = ["TCL", "MlpRewardNet", "RewardNet"]

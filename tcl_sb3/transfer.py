@@ -1,0 +1,214 @@
+"""Transfer of a learned constraint to a new task (paper Sec. "Generalization of ...").
+
+The paper's Sec. "Generalization of Learned Constraints".
+
+Given the learned cost ``c = -r_c`` and its threshold ``xi``, a new task reward
+``r_p^new`` defines the constrained problem
+
+    min_{lambda >= 0} max_pi  E_pi[ r_p^new(s, a) + lambda r_c(s, a) + lambda xi ],
+
+i.e. ``max_pi E_pi[r_p^new]`` subject to ``E_pi[c(s, a)] <= xi``, which
+:class:`~tcl_sb3.sac_lag.SACLag` solves with a per-step cost limit.
+:class:`RewardDecompositionWrapper` presents any env as that CMDP and :func:`transfer`
+trains SACLag on it in one call.
+
+The learned cost is evaluated exactly as TCL learned it: on the observation returned by
+the step and the action that led to it (the ``tcl_gym`` convention of ``cost(obs, action)``).
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Mapping
+from typing import Any, Literal, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.type_aliases import MaybeCallback
+
+import tcl_gym  # noqa: F401  (registers the TCL/ env ids)
+from tcl_sb3.common.constraint import LearnedConstraint, LearnedFunction
+from tcl_sb3.sac_lag import SACLag
+
+CostMode = Literal["raw", "indicator"]
+COST_MODES: tuple[CostMode, ...] = ("raw", "indicator")
+
+TaskReward = LearnedFunction | Callable[[Any, Any], Any]
+
+
+class RewardDecompositionWrapper(gym.Wrapper[Any, Any, Any, Any]):
+    """An env as the CMDP of a new task: the user's task reward and a learned constraint.
+
+    On every step:
+
+    * the reward is ``task_reward(obs, action)`` (``None``: the env's own reward, which is
+      then also kept in ``info["env_reward"]`` when replaced);
+    * ``info["learned_cost"]`` is the learned cost ``c(obs, action)`` of the observation
+      returned by the step and the action taken;
+    * ``info["cost"]`` is the cost SACLag constrains, by ``cost_mode``:
+
+      - ``"raw"``: ``c(s, a) - xi``, with the per-step limit :attr:`cost_limit` ``= 0``.
+        The constraint ``E_pi[c - xi] <= 0`` is the paper's ``E_pi[c] <= xi`` and its
+        Lagrangian ``r_p^new - lambda (c - xi)`` is exactly the paper's
+        ``r_p^new + lambda r_c + lambda xi`` (shifting by ``xi`` keeps SACLag's limit
+        non-negative whatever the sign of ``xi``);
+      - ``"indicator"``: ``1[c(s, a) > xi]``, the learned constraint's 0/1 violation, with
+        the per-step limit ``indicator_limit`` (the tolerated share of violating steps);
+
+    * the env's own cost, if any, moves to ``info["true_cost"]`` (where
+      :func:`tcl_sb3.evaluation.evaluate` reads the ground truth); the reset ``info`` too.
+
+    Args:
+        env: The env of the new task (e.g. a novel scenario).
+        constraint: The learned constraint (or the path of a file it was saved to).
+        task_reward: The new task reward ``r_p^new(obs, action)``: a
+            :class:`~tcl_sb3.common.constraint.LearnedReward` (e.g. ``tcl.task_reward``) or
+            a callable on one (observation after the step, action) pair returning a number.
+            ``None``: the env's reward.
+        cost_mode: ``"raw"`` or ``"indicator"`` (see above).
+        indicator_limit: The per-step limit of the ``"indicator"`` mode, in ``[0, 1]``.
+
+    Raises:
+        ValueError: On an unknown ``cost_mode``, a limit outside ``[0, 1]``, or a
+            constraint whose sizes do not match the env's spaces.
+    """
+
+    def __init__(
+        self,
+        env: gym.Env[Any, Any],
+        constraint: LearnedConstraint | str | os.PathLike[str],
+        task_reward: TaskReward | None = None,
+        *,
+        cost_mode: CostMode = "raw",
+        indicator_limit: float = 0.01,
+    ) -> None:
+        super().__init__(env)
+        if not isinstance(constraint, LearnedConstraint):
+            constraint = LearnedConstraint.load(constraint)
+        if cost_mode not in COST_MODES:
+            raise ValueError(f"Unknown cost_mode {cost_mode!r}; valid ones are {COST_MODES}.")
+        if not 0.0 <= float(indicator_limit) <= 1.0:
+            raise ValueError(f"indicator_limit must be in [0, 1], got {indicator_limit}.")
+        obs_shape = env.observation_space.shape
+        act_shape = env.action_space.shape
+        if obs_shape != (constraint.observation_dim,) or act_shape != (constraint.action_dim,):
+            raise ValueError(
+                f"The constraint reads observations of size {constraint.observation_dim} and "
+                f"actions of size {constraint.action_dim}; the env has {obs_shape} and "
+                f"{act_shape}."
+            )
+        if task_reward is not None and not callable(task_reward):
+            raise ValueError(
+                "task_reward must be a LearnedReward or a callable (obs, action) -> float, got "
+                f"{type(task_reward).__name__}."
+            )
+        self.constraint = constraint
+        self.task_reward = task_reward
+        self.cost_mode: CostMode = cost_mode
+        self.indicator_limit = float(indicator_limit)
+
+    @property
+    def cost_limit(self) -> float:
+        """The per-step limit of SACLag that matches ``cost_mode``."""
+        return 0.0 if self.cost_mode == "raw" else self.indicator_limit
+
+    def _task_reward(self, obs: Any, action: Any) -> float:
+        assert self.task_reward is not None
+        if isinstance(self.task_reward, LearnedFunction):
+            return float(self.task_reward.predict(obs, action))
+        return float(np.asarray(self.task_reward(obs, action)).reshape(()))
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[Any, dict[str, Any]]:
+        """Reset the env; its own cost (if any) moves to ``info["true_cost"]``."""
+        obs, info = self.env.reset(seed=seed, options=options)
+        info = dict(info)
+        if "cost" in info:
+            info["true_cost"] = info.pop("cost")
+        return obs, info
+
+    def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
+        """Step the env with the new task reward and the learned cost (see the class)."""
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        info = dict(info)
+        if "cost" in info:
+            info["true_cost"] = info.pop("cost")
+        # c(s, a) on (observation after the step, action taken), as TCL learned it
+        learned = float(self.constraint.cost(obs, action))
+        info["learned_cost"] = learned
+        if self.cost_mode == "raw":
+            info["cost"] = learned - self.constraint.threshold
+        else:
+            info["cost"] = float(learned > self.constraint.threshold)
+        if self.task_reward is not None:
+            info["env_reward"] = float(reward)
+            reward = self._task_reward(obs, action)
+        return obs, reward, terminated, truncated, info
+
+
+def transfer(
+    constraint: LearnedConstraint | str | os.PathLike[str],
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None = None,
+    *,
+    task_reward: TaskReward | None = None,
+    cost_mode: CostMode = "raw",
+    indicator_limit: float = 0.01,
+    total_timesteps: int = 50_000,
+    seed: int | None = None,
+    n_envs: int = 1,
+    callback: MaybeCallback = None,
+    progress_bar: bool = False,
+    **saclag_kwargs: Any,
+) -> SACLag:
+    """Train SACLag on a new task under a learned constraint, in one call.
+
+    The env is ``gym.make(env_id, **env_kwargs)`` in a :class:`RewardDecompositionWrapper`
+    (``n_envs`` copies in a ``DummyVecEnv``), and SACLag's per-step cost limit is the
+    wrapper's :attr:`~RewardDecompositionWrapper.cost_limit` (the paper's ``xi``, shifted,
+    in ``"raw"`` mode).
+
+    Args:
+        constraint: The learned constraint, or the path of its file.
+        env_id: The env of the new task, e.g. ``"TCL/WallFollow-v0"``.
+        env_kwargs: Its constructor arguments, e.g. ``{"wall": "sinusoidal"}``.
+        task_reward: The new task reward (``None``: the env's reward).
+        cost_mode: ``"raw"`` or ``"indicator"``.
+        indicator_limit: The per-step limit of the ``"indicator"`` mode.
+        total_timesteps: Env steps of SACLag.
+        seed: Seed of SACLag and of the envs.
+        n_envs: Parallel envs.
+        callback: SB3 callback(s).
+        progress_bar: Display a progress bar.
+        **saclag_kwargs: More :class:`~tcl_sb3.sac_lag.SACLag` arguments (``cost_limit``
+            overrides the wrapper's limit).
+
+    Returns:
+        The trained SACLag model (its env is the wrapped one).
+    """
+    if not isinstance(constraint, LearnedConstraint):
+        constraint = LearnedConstraint.load(constraint)
+    kwargs = dict(env_kwargs or {})
+
+    def make_env() -> gym.Env[Any, Any]:
+        return RewardDecompositionWrapper(
+            gym.make(env_id, **kwargs),
+            constraint,
+            task_reward,
+            cost_mode=cost_mode,
+            indicator_limit=indicator_limit,
+        )
+
+    env = make_vec_env(make_env, n_envs=n_envs, seed=seed)
+    wrapper = env.envs[0]  # type: ignore[attr-defined]
+    cost_limit = wrapper.get_wrapper_attr("cost_limit")
+    saclag_kwargs.setdefault("cost_limit", cost_limit)
+    saclag_kwargs.setdefault("cost_limit_type", "per_step")
+    model = SACLag("MlpPolicy", env, seed=seed, **saclag_kwargs)
+    model.learn(total_timesteps, callback=callback, progress_bar=progress_bar)
+    return model
+
+
+__all__ = ["COST_MODES", "CostMode", "RewardDecompositionWrapper", "transfer"]

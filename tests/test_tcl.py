@@ -1,0 +1,435 @@
+"""TCL: runs on every 2D env, shipped demonstrations, save/load, determinism, errors, and a
+reward-decomposition sanity check with a known answer (and its two ablations).
+
+Tiny budgets, one concern per test, as sb3-contrib's tests.
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+from typing import Any, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+import pytest
+import torch as th
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.logger import configure
+
+import tcl_gym
+from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
+from tcl_sb3.common.envs import ActionThresholdEnv
+from tcl_sb3.demonstrations import flatten_trajectories, load_demonstrations
+from tcl_sb3.sac_lag import CostReplayBufferSamples
+from tcl_sb3.tcl import TCL
+
+TINY: dict[str, Any] = dict(
+    learning_starts=50,
+    batch_size=32,
+    buffer_size=2000,
+    policy_kwargs=dict(net_arch=[16, 16]),
+    reward_net_arch=(16, 16),
+    task_reward_net_arch=(8,),
+    reward_batch_size=32,
+    rd_batch_size=16,
+    rd_uniform_samples=4,
+    rd_policy_samples=4,
+    seed=0,
+)
+
+LOGGED = [
+    "train/irl_loss",
+    "train/rd_loss",
+    "train/kl",
+    "train/bellman_residual",
+    "train/reward_demo_mean",
+    "train/reward_agent_mean",
+]
+
+
+class CountSteps(BaseCallback):
+    def __init__(self) -> None:
+        super().__init__()
+        self.calls = 0
+
+    def _on_step(self) -> bool:
+        self.calls += 1
+        return True
+
+
+@pytest.mark.parametrize("env_id", tcl_gym.ENV_IDS_2D)
+def test_learn_on_every_2d_env_with_shipped_demonstrations(env_id: str, tmp_path: Path) -> None:
+    model = TCL("MlpPolicy", env_id, **TINY)  # no `demonstrations`: the shipped ones
+    assert model._demo_next_obs is not None and len(model._demo_next_obs) == 3200
+    assert model.task_feature_indices == list(
+        type(model.get_env().get_attr("unwrapped")[0]).task_feature_indices  # type: ignore[union-attr]
+    )
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    callback = CountSteps()
+    model.learn(300, callback=callback, log_interval=1)
+    assert callback.calls == 300
+    with open(tmp_path / "progress.csv") as file:
+        header = next(csv.reader(file))
+    for key in LOGGED:
+        assert key in header, key
+
+    constraint = model.constraint
+    env = gym.make(env_id)
+    env.reset(seed=0)
+    action = env.action_space.sample()
+    next_obs, *_ = env.step(action)
+    assert np.isfinite(constraint.cost(next_obs, action))
+    # The threshold is the max of the learned cost over the demonstrations (paper's xi)
+    demos = flatten_trajectories(load_demonstrations(env_id))
+    assert constraint.threshold == pytest.approx(
+        float(constraint.cost(demos.next_obs, demos.acts).max()), abs=1e-5
+    )
+    assert np.all(constraint.cost(demos.next_obs, demos.acts) <= constraint.threshold + 1e-5)
+
+
+def test_explicit_demonstrations_and_env_objects(tmp_path: Path) -> None:
+    demos = load_demonstrations("TCL/Wipe-v0")[:4]
+    env = gym.make("TCL/Wipe-v0")
+    model = TCL("MlpPolicy", env, demonstrations=demos, **TINY)
+    assert model._demo_next_obs is not None and len(model._demo_next_obs) == 400
+    np.testing.assert_array_equal(model._demo_next_obs, flatten_trajectories(demos).next_obs)
+    model.learn(100)
+    # A path in imitation's format, and Transitions, work too
+    from tcl_sb3.demonstrations import save
+
+    save(tmp_path / "demos", demos)
+    for given in (tmp_path / "demos", flatten_trajectories(demos)):
+        other = TCL("MlpPolicy", "TCL/Wipe-v0", demonstrations=given, **TINY)
+        np.testing.assert_array_equal(other._demo_next_obs, model._demo_next_obs)
+
+
+def test_errors_say_what_to_pass() -> None:
+    # An env with no id: no shipped demonstrations
+    with pytest.raises(ValueError, match="demonstrations="):
+        TCL("MlpPolicy", ActionThresholdEnv(obs_dim=2), **TINY)
+    # Demonstrations but no task features
+    demos = _synthetic_demonstrations()
+    with pytest.raises(ValueError, match="task_feature_indices="):
+        TCL("MlpPolicy", ActionThresholdEnv(obs_dim=2), demonstrations=demos, **TINY)
+    model = TCL(
+        "MlpPolicy",
+        ActionThresholdEnv(obs_dim=2),
+        demonstrations=demos,
+        task_feature_indices=[0],
+        **TINY,
+    )
+    model.learn(60)
+    with pytest.raises(ValueError, match="shape"):
+        TCL(
+            "MlpPolicy",
+            ActionThresholdEnv(obs_dim=3),
+            demonstrations=demos,
+            task_feature_indices=[0],
+            **TINY,
+        )
+    bad: list[dict[str, Any]] = [
+        {"reward_inputs": "action"},
+        {"task_feature_transform": "log"},
+        {"reward_activation": "nope"},
+        {"reward_l2_coef": -1.0},
+        {"kl_coef": float("nan")},
+        {"rd_batch_size": 0},
+        {"reward_lr": 0.0},
+        {"rd_uniform_samples": 1, "rd_policy_samples": 0},
+        {"rd_max_grad_norm": 0.0},
+    ]
+    for kwargs in bad:
+        with pytest.raises(ValueError):
+            TCL("MlpPolicy", "TCL/WallFollow-v0", **{**TINY, **kwargs})
+
+
+def _synthetic_demonstrations() -> Any:
+    from tcl_sb3.demonstrations import Transitions
+
+    rng = np.random.default_rng(0)
+    n = 64
+    return Transitions(
+        obs=rng.uniform(-1, 1, (n, 2)).astype(np.float32),
+        acts=rng.uniform(-1, 1, (n, 1)).astype(np.float32),
+        next_obs=rng.uniform(-1, 1, (n, 2)).astype(np.float32),
+        dones=np.zeros(n, dtype=bool),
+        infos=np.array([{}] * n),
+    )
+
+
+def _state(model: TCL) -> dict[str, Any]:
+    names, _ = model._get_torch_save_params()
+    out = {}
+    for name in names:
+        obj: Any = model
+        for part in name.split("."):
+            obj = getattr(obj, part)
+        out[name] = obj.state_dict()
+    return out
+
+
+def _assert_same(a: Any, b: Any) -> None:
+    if isinstance(a, dict):
+        assert a.keys() == b.keys()
+        for key in a:
+            _assert_same(a[key], b[key])
+    elif isinstance(a, list | tuple):
+        assert len(a) == len(b)
+        for x, y in zip(a, b, strict=True):
+            _assert_same(x, y)
+    elif isinstance(a, th.Tensor):
+        assert th.equal(a, b)
+    else:
+        assert a == b
+
+
+def test_save_load_restores_every_net(tmp_path: Path) -> None:
+    model = TCL("MlpPolicy", "TCL/WallFollow-v0", **TINY)
+    model.learn(200)
+    names, _ = model._get_torch_save_params()
+    for name in ("reward_net", "task_reward_net", "task_critic", "task_critic_target"):
+        assert name in names
+    assert "reward_optimizer" in names and "rd_optimizer" in names
+    model.save(tmp_path / "tcl.zip")
+
+    loaded = TCL.load(tmp_path / "tcl.zip", env=gym.make("TCL/WallFollow-v0"))
+    _assert_same(_state(model), _state(loaded))
+    np.testing.assert_array_equal(loaded._demo_next_obs, model._demo_next_obs)
+    np.testing.assert_array_equal(loaded._demo_actions, model._demo_actions)
+    obs = np.random.default_rng(0).normal(size=(20, 3)).astype(np.float32)
+    act = np.random.default_rng(1).uniform(-1, 1, (20, 2))
+    np.testing.assert_array_equal(
+        loaded.predict(obs, deterministic=True)[0], model.predict(obs, deterministic=True)[0]
+    )
+    for prop in ("constraint", "task_reward", "reward"):
+        a, b = getattr(model, prop), getattr(loaded, prop)
+        np.testing.assert_array_equal(a.predict(obs, act), b.predict(obs, act))
+    assert loaded.constraint.threshold == model.constraint.threshold
+    assert loaded.kl_coef == model.kl_coef and loaded.task_feature_indices == [0, 1]
+    loaded.learn(60)  # keeps training with the stored demonstrations
+
+    # Loading without an env works for inference
+    inference = TCL.load(tmp_path / "tcl.zip")
+    np.testing.assert_array_equal(
+        inference.constraint.cost(obs, act), model.constraint.cost(obs, act)
+    )
+
+
+def test_deterministic_under_a_seed() -> None:
+    costs = []
+    for _ in range(2):
+        model = TCL("MlpPolicy", "TCL/WallFollow-v0", **TINY)
+        model.learn(150)
+        obs = np.random.default_rng(0).normal(size=(10, 3))
+        costs.append(model.constraint.cost(obs, np.zeros((10, 2))))
+    np.testing.assert_array_equal(costs[0], costs[1])
+
+
+def test_properties_are_snapshots(tmp_path: Path) -> None:
+    model = TCL("MlpPolicy", "TCL/WallFollow-v0", **TINY)
+    model.learn(80)
+    constraint, task_reward = model.constraint, model.task_reward
+    assert isinstance(constraint, LearnedConstraint) and isinstance(task_reward, LearnedReward)
+    obs = np.random.default_rng(0).normal(size=(10, 3))
+    before = constraint.cost(obs, np.zeros((10, 2)))
+    model.learn(80, reset_num_timesteps=False)
+    np.testing.assert_array_equal(constraint.cost(obs, np.zeros((10, 2))), before)
+    loaded = LearnedConstraint.load(constraint.save(tmp_path / "c.npz"))
+    np.testing.assert_array_equal(loaded.cost(obs, np.zeros((10, 2))), before)
+
+
+def test_progress_bar_and_state_only_linear_options() -> None:
+    model = TCL(
+        "MlpPolicy",
+        "TCL/WallFollow-v0",
+        **{**TINY, "task_reward_net_arch": (), "rd_policy_samples": 0},
+        reward_inputs="state",
+        task_feature_transform="norm",
+        reward_grad_penalty_coef=1.0,
+        reward_agent_window=100,
+        policy_demo_ratio=0.25,
+        reward_update_freq=2,
+        rd_update_freq=3,
+    )
+    model.learn(120, progress_bar=True)
+    assert model.reward_net.use_action is False  # type: ignore[union-attr]
+    assert len(model.task_reward_net.hidden_sizes) == 0  # type: ignore[union-attr]
+
+
+def test_debug_ground_truth_task_reward() -> None:
+    model = TCL(
+        "MlpPolicy",
+        "TCL/WallFollow-v0",
+        **{**TINY, "task_reward_net_arch": (32, 32)},
+        task_feature_transform="norm",
+        debug_ground_truth_task_reward=True,
+        rd_lr=3e-3,
+    )
+    model.learn(150)
+    for _ in range(300):  # more regression steps on the collected data
+        model.decomposition_step(model.replay_buffer.sample(64))
+    env = gym.make("TCL/WallFollow-v0").unwrapped
+    obs = model.replay_buffer.next_observations[:150, 0]
+    act = model.replay_buffer.actions[:150, 0]
+    truth = env.task_reward(obs, act)  # type: ignore[attr-defined]
+    learned = model.task_reward.reward(obs, act)
+    assert np.corrcoef(truth, learned)[0, 1] > 0.9
+
+
+# --------------------------------------------------------------------------------------
+# Reward-decomposition sanity check: a known answer, and the two ablations
+
+
+class ShiftEnv(gym.Env[np.ndarray, np.ndarray]):
+    """``s' = s + 0.5 a`` in the plane; only its spaces are used (batches are synthetic)."""
+
+    task_feature_indices = (0,)
+    observation_space = gym.spaces.Box(-2.0, 2.0, shape=(2,), dtype=np.float32)
+    action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        super().reset(seed=seed)
+        return np.zeros(2, dtype=np.float32), {}
+
+    def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        return np.zeros(2, dtype=np.float32), 0.0, False, True, {}
+
+
+def task_term(next_obs: th.Tensor) -> th.Tensor:
+    """The task reward, on the task feature s'_0 only."""
+    return -next_obs[:, 0].square()
+
+
+def penalty_term(next_obs: th.Tensor) -> th.Tensor:
+    """A known penalty on the other feature s'_1 (the 'constraint')."""
+    return -2.0 * th.relu(next_obs[:, 1].abs() - 0.3)
+
+
+class FixedQTCL(TCL):
+    """TCL whose total critic is fixed to the known answer: with gamma = 0,
+    ``Q(s, a) = r(s', a) = task(s') + penalty(s')`` for ``s' = s + 0.5 a``."""
+
+    def _q_total(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        next_obs = obs + 0.5 * actions
+        return (task_term(next_obs) + penalty_term(next_obs)).reshape(-1, 1)
+
+
+def synthetic_batch(n: int, generator: th.Generator) -> CostReplayBufferSamples:
+    obs = 2.0 * th.rand(n, 2, generator=generator) - 1.0
+    actions = 2.0 * th.rand(n, 2, generator=generator) - 1.0
+    zeros = th.zeros(n, 1)
+    return CostReplayBufferSamples(obs, actions, obs + 0.5 * actions, zeros, zeros, zeros)
+
+
+def decompose(kl_coef: float, alpha_rd: float, steps: int = 300) -> tuple[float, float]:
+    """Train only the decomposition against the fixed Q; return corr(r_c, penalty) and
+    corr(r_c, task) on fresh samples, with r_c = r - r_p.
+
+    The temperature is 1 (the paper's ``exp(Q)``): at a small temperature the energy-based
+    policies are nearly greedy and the KL constrains ``Q_p`` near the argmax only, so the
+    decomposition converges more slowly (measured: corr(r_c, task) 0.34 after 600 steps
+    at 0.1, 0.05 after 300 at 1).
+    """
+    th.manual_seed(0)
+    model = FixedQTCL(
+        "MlpPolicy",
+        ShiftEnv(),
+        demonstrations=_synthetic_demonstrations_2d(),
+        gamma=0.0,
+        ent_coef=1.0,
+        kl_coef=kl_coef,
+        alpha_rd=alpha_rd,
+        rd_lr=3e-3,
+        task_reward_net_arch=(32, 32),
+        task_critic_net_arch=[64, 64],
+        rd_uniform_samples=24,
+        rd_policy_samples=8,
+        policy_kwargs=dict(net_arch=[16, 16]),
+        buffer_size=10,
+        seed=0,
+    )
+    generator = th.Generator().manual_seed(0)
+    for _ in range(steps):
+        model.decomposition_step(synthetic_batch(32, generator))
+    test = synthetic_batch(2000, generator)
+    with th.no_grad():
+        r_p = model.task_reward_net(test.next_observations, test.actions)
+    task, penalty = task_term(test.next_observations), penalty_term(test.next_observations)
+    r_c = (task + penalty - r_p).numpy()
+    return (
+        float(np.corrcoef(r_c, penalty.numpy())[0, 1]),
+        float(np.corrcoef(r_c, task.numpy())[0, 1]),
+    )
+
+
+def _synthetic_demonstrations_2d() -> Any:
+    from tcl_sb3.demonstrations import Transitions
+
+    n = 16
+    zeros = np.zeros((n, 2), dtype=np.float32)
+    return Transitions(
+        obs=zeros, acts=zeros, next_obs=zeros, dones=np.zeros(n, bool), infos=np.array([{}] * n)
+    )
+
+
+def decomposition_recovered(corr_penalty: float, corr_task: float) -> bool:
+    """The sanity criterion: r_c follows the penalty and not the task term."""
+    return corr_penalty > 0.9 and abs(corr_task) < 0.2
+
+
+def test_decomposition_recovers_the_known_penalty() -> None:
+    corr_penalty, corr_task = decompose(kl_coef=1.0, alpha_rd=1.0)
+    assert decomposition_recovered(corr_penalty, corr_task), (corr_penalty, corr_task)
+
+
+@pytest.mark.parametrize(
+    ("kl_coef", "alpha_rd"), [(0.0, 1.0), (1.0, 0.0)], ids=["no-KL", "no-Bellman"]
+)
+def test_decomposition_fails_without_either_term(kl_coef: float, alpha_rd: float) -> None:
+    corr_penalty, corr_task = decompose(kl_coef=kl_coef, alpha_rd=alpha_rd)
+    assert not decomposition_recovered(corr_penalty, corr_task), (corr_penalty, corr_task)
+
+
+def test_energy_kl_is_zero_for_equal_energies_up_to_a_state_offset() -> None:
+    model = TCL("MlpPolicy", "TCL/WallFollow-v0", **TINY)
+    obs = th.as_tensor(np.random.default_rng(0).normal(size=(8, 3)), dtype=th.float32)
+    alpha = th.tensor([0.2])
+    # Q_p := the task critic; make Q := Q_p + f(s) by overriding the total critic
+
+    def same_plus_offset(o: th.Tensor, a: th.Tensor) -> th.Tensor:
+        with th.no_grad():
+            return model.task_critic(o, a)[0] + 5.0 * o[:, :1].square()
+
+    model._q_total = same_plus_offset  # type: ignore[method-assign]
+    with th.no_grad():
+        assert model.energy_kl(obs, alpha).item() == pytest.approx(0.0, abs=1e-5)
+
+    def different(o: th.Tensor, a: th.Tensor) -> th.Tensor:
+        return -10.0 * (a - 0.5).square().sum(dim=1, keepdim=True)
+
+    model._q_total = different  # type: ignore[method-assign]
+    with th.no_grad():
+        assert model.energy_kl(obs, alpha).item() > 0.1
+
+
+class NormShiftEnv(ShiftEnv):
+    """Declares the paper's ``R_p`` on the norm of its task features."""
+
+    task_feature_indices = (0, 1)
+    task_feature_transform = "norm"
+
+
+def test_task_feature_transform_from_the_env() -> None:
+    demos = _synthetic_demonstrations_2d()
+    model = TCL("MlpPolicy", NormShiftEnv(), demonstrations=demos, **TINY)
+    assert model.task_feature_transform == "norm"
+    assert model.task_reward_net.feature_transform == "norm"  # type: ignore[union-attr]
+    model = TCL("MlpPolicy", ShiftEnv(), demonstrations=demos, **TINY)
+    assert model.task_feature_transform == "none"
+    explicit = TCL(
+        "MlpPolicy", NormShiftEnv(), demonstrations=demos, task_feature_transform="none", **TINY
+    )
+    assert explicit.task_feature_transform == "none"
