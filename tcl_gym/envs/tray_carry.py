@@ -384,22 +384,22 @@ class TrayCarryEnv(ConstrainedEnv):
     |---|---|---|---|---|---|---|
     | demo | expert (bar) | 100.0% | 100.0% | 0.0% | 0.0% | 29 |
     | demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 30 |
-    | demo | greedy | 0.0% | 0.0% | 71.4% | 100.0% | - |
+    | demo | greedy | 0.0% | 0.0% | 98.0% | 100.0% | - |
     | bar-random | expert (bar) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
     | bar-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
-    | bar-random | greedy | 0.0% | 5.5% | 71.4% | 100.0% | 6 |
-    | T-demo | expert (bar) | 45.0% | 97.5% | 10.5% | 55.0% | 33 |
+    | bar-random | greedy | 0.0% | 5.5% | 98.0% | 100.0% | 6 |
+    | T-demo | expert (bar) | 45.5% | 99.0% | 19.8% | 54.5% | 33 |
     | T-demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 43 |
-    | T-demo | greedy | 0.0% | 0.0% | 71.4% | 100.0% | - |
-    | T-random | expert (bar) | 44.0% | 75.5% | 14.9% | 56.0% | 26 |
+    | T-demo | greedy | 0.0% | 0.0% | 98.0% | 100.0% | - |
+    | T-random | expert (bar) | 44.5% | 75.5% | 38.7% | 55.5% | 26 |
     | T-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
-    | T-random | greedy | 0.0% | 5.0% | 71.4% | 100.0% | 6 |
-    | L-demo | expert (bar) | 7.0% | 26.0% | 3.2% | 65.0% | 23 |
+    | T-random | greedy | 0.0% | 5.0% | 98.0% | 100.0% | 6 |
+    | L-demo | expert (bar) | 0.0% | 26.0% | 68.2% | 100.0% | 23 |
     | L-demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 45 |
-    | L-demo | greedy | 0.0% | 0.0% | 62.5% | 100.0% | - |
-    | L-random | expert (bar) | 77.5% | 87.0% | 2.7% | 22.5% | 29 |
+    | L-demo | greedy | 0.0% | 0.0% | 97.0% | 100.0% | - |
+    | L-random | expert (bar) | 77.0% | 87.0% | 16.2% | 23.0% | 29 |
     | L-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 31 |
-    | L-random | greedy | 0.0% | 7.5% | 66.9% | 100.0% | 6 |
+    | L-random | greedy | 0.0% | 7.5% | 97.5% | 100.0% | 6 |
 
     The greedy topples every object within about 7 steps. The bar's expert, whose tip
     margin and jerk the bar affords, does visibly worse on the T (45% success on T-demo,
