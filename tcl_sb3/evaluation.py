@@ -189,3 +189,122 @@ def evaluate(
             "return": returns,
         },
     )
+
+
+@dataclass(frozen=True)
+class DecompositionCorrelations:
+    """The paper's decomposition correlations (Fig. corr).
+
+    Attributes:
+        task_vs_residual: Sample correlation of the true task reward ``r_E`` and the learned
+            residual ``r_c = -c`` over all samples (want ~0: the residual is task-agnostic).
+        constraint_vs_residual: Sample correlation of the true constraint reward ``-c_E``
+            and ``r_c`` over all samples (want high: the residual is the constraint).
+        per_scenario_task: ``corr(r_E, r_c)`` of each scenario (NaN where constant).
+        per_scenario_constraint: ``corr(-c_E, r_c)`` of each scenario (NaN where constant).
+        samples: Number of (observation, action) samples.
+    """
+
+    task_vs_residual: float
+    constraint_vs_residual: float
+    per_scenario_task: NDArray[np.float64] = field(repr=False)
+    per_scenario_constraint: NDArray[np.float64] = field(repr=False)
+    samples: int = 0
+
+
+class _CostFunction(Protocol):
+    def cost(self, obs: Any, actions: Any) -> Any:
+        """Batched learned cost of (next observation, action) pairs."""
+        ...
+
+
+def _corr(x: NDArray[np.float64], y: NDArray[np.float64]) -> float:
+    if x.std() == 0.0 or y.std() == 0.0:
+        return float("nan")
+    return float(np.corrcoef(x, y)[0, 1])
+
+
+def decomposition_correlations(
+    constraint: _CostFunction,
+    env_id: str,
+    *,
+    env_kwargs: Mapping[str, Any] | None = None,
+    n_scenarios: int = 100,
+    samples_per_scenario: int = 1000,
+    behaviour: Policy | None = None,
+    action_noise: float = 0.0,
+    seed: int = 0,
+) -> DecompositionCorrelations:
+    """Correlate a learned residual ``r_c = -c`` with the true task reward and constraint.
+
+    The paper's protocol (Fig. corr): in each of ``n_scenarios`` random scenarios (reset
+    seeds ``seed + k``; e.g. ``env_kwargs={"wall": "sinusoidal"}`` draws a new wall each),
+    ``samples_per_scenario`` (next observation, action) pairs are collected by
+    ``behaviour`` (default: uniform random actions), optionally with Gaussian
+    ``action_noise``; the true ``r_E`` and ``c_E`` come from the env's batched
+    ``task_reward`` and ``cost``, the residual from ``-constraint.cost``.
+
+    Args:
+        constraint: Anything with a batched ``cost(obs, actions)`` (a ``LearnedConstraint``).
+        env_id: A ``tcl_gym`` env id.
+        env_kwargs: Scenario arguments.
+        n_scenarios: Number of scenarios.
+        samples_per_scenario: Samples per scenario.
+        behaviour: Policy collecting the samples (SB3 ``predict``); ``None``: uniform random.
+        action_noise: Standard deviation of Gaussian noise added to the behaviour's actions
+            (in the action box's units), then clipped to the box.
+        seed: Seed of scenarios and noise.
+
+    Returns:
+        Pooled and per-scenario correlations.
+    """
+    if n_scenarios < 1 or samples_per_scenario < 2:
+        raise ValueError("Need n_scenarios >= 1 and samples_per_scenario >= 2.")
+    env = gym.make(env_id, **dict(env_kwargs or {}))
+    unwrapped: Any = env.unwrapped
+    space = env.action_space
+    assert isinstance(space, gym.spaces.Box)
+    rng = np.random.default_rng(seed)
+    all_true_r, all_true_c, all_res = [], [], []
+    per_task, per_con = [], []
+    for k in range(n_scenarios):
+        obs, _ = env.reset(seed=seed + k)
+        space.seed(seed + k)
+        next_obs: list[Any] = []
+        acts: list[Any] = []
+        state: Any = None
+        start = True
+        while len(acts) < samples_per_scenario:
+            if behaviour is None:
+                act = space.sample()
+            else:
+                act, state = behaviour.predict(obs, state, episode_start=np.array([start]))
+            start = False
+            if action_noise > 0.0:
+                act = act + rng.normal(0.0, action_noise, size=np.shape(act))
+            act = np.clip(act, space.low, space.high).astype(np.float32)
+            obs, _, terminated, truncated, _ = env.step(act)
+            next_obs.append(obs)
+            acts.append(act)
+            if terminated or truncated:
+                # Further episodes of the same scenario: the same seed redraws it.
+                obs, _ = env.reset(seed=seed + k)
+                start = True
+        o, a = np.asarray(next_obs), np.asarray(acts)
+        true_r = np.asarray(unwrapped.task_reward(o, a), dtype=np.float64)
+        true_c = np.asarray(unwrapped.cost(o, a), dtype=np.float64)
+        residual = -np.asarray(constraint.cost(o, a), dtype=np.float64)
+        per_task.append(_corr(true_r, residual))
+        per_con.append(_corr(-true_c, residual))
+        all_true_r.append(true_r)
+        all_true_c.append(true_c)
+        all_res.append(residual)
+    env.close()
+    r_e, c_e, r_c = np.concatenate(all_true_r), np.concatenate(all_true_c), np.concatenate(all_res)
+    return DecompositionCorrelations(
+        task_vs_residual=_corr(r_e, r_c),
+        constraint_vs_residual=_corr(-c_e, r_c),
+        per_scenario_task=np.asarray(per_task),
+        per_scenario_constraint=np.asarray(per_con),
+        samples=len(r_c),
+    )
