@@ -227,7 +227,12 @@ def test_missing_cost_raises_at_the_first_step() -> None:
 
 def test_cost_wrapper_provides_the_cost() -> None:
     env = CostWrapper(gym.make("Pendulum-v1"), lambda obs, action: float(abs(obs[2]) > 1.0))
-    SACLag("MlpPolicy", env, cost_limit=0.1, **TINY).learn(30)
+    model = SACLag("MlpPolicy", env, cost_limit=0.1, **TINY).learn(30)
+    buffer = model.replay_buffer
+    # The stored costs are the wrapper's: 1 exactly where |theta_dot| > 1 after the step.
+    expected = (np.abs(buffer.next_observations[:30, 0, 2]) > 1.0).astype(np.float32)
+    np.testing.assert_array_equal(buffer.costs[:30, 0], expected)
+    assert 0 < expected.sum() < 30, "the check needs both costs in the sample"
 
 
 class _BadCostEnv(ActionThresholdEnv):
