@@ -36,6 +36,7 @@ def main() -> None:
     parser.add_argument("--cost-limit", type=float, default=0.005)
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--no-sac", action="store_true", help="skip the unconstrained SAC")
+    parser.add_argument("--ent-coef", default="auto", help='SAC temperature, e.g. "auto_0.1"')
     parser.add_argument("--out", default="runs/experts")
     args = parser.parse_args()
     torch.set_num_threads(1)
@@ -54,6 +55,7 @@ def main() -> None:
                     gym.make(env_id),
                     policy_kwargs={"net_arch": [64, 64]},
                     seed=seed,
+                    ent_coef=args.ent_coef,
                     device="cpu",
                     **kwargs,
                 )
