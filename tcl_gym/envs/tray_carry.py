@@ -403,7 +403,7 @@ class TrayCarryEnv(ConstrainedEnv):
 
     The greedy topples every object within about 7 steps. The bar's expert, whose tip
     margin and jerk the bar affords, does visibly worse on the T (45% success on T-demo,
-    44% on T-random) and worst on the L, which tips forward when it brakes (7% on L-demo);
+    44% on T-random) and worst on the L, which tips forward when it brakes (0% on L-demo);
     adapted to the object it carries them all, more slowly (T-demo: 43 steps to the goal
     instead of 33; L-demo 45).
 

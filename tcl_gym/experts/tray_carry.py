@@ -37,46 +37,24 @@ class TrayCarryExpert(ScriptedPolicy):
        ``rock_deadband_deg``), leans ``psi`` the other way (gains ``rock_gain``,
        ``rock_rate_gain``) to set it back down.
 
-    The defaults are the *bar* expert, tuned on the demonstration object (tipping angle
-    11.3 deg): its 8 deg tip margin and its jerk are more than the T (7.2 deg, and a
-    top-heavy crossbar that rocks when the tray turns quickly) or the L (6.5 deg forward)
-    can take, so it does visibly worse on them: 45% success on T-demo and 7% on L-demo,
-    where the L tips forward as the tray levels out before braking and the expert's catch
-    runs it out of the workspace. :meth:`for_object` adapts it to the carried object: tip
-    margin 0.55 times the object's tipping angles, and acceleration and jerk scaled by
-    ``tan`` of its smaller tipping angle over the bar's. That expert carries every built-in
-    object without a violation, taking longer (43 steps to the goal on T-demo, 29 for the
-    bar on demo).
+    The defaults are the *bar* expert, tuned on the demonstration object (tipping angle 11.3
+    deg): its 8 deg tip margin and its jerk are more than the T (7.2 deg, and a top-heavy
+    crossbar that rocks when the tray turns quickly) or the L (6.5 deg forward) can take, so
+    it does visibly worse on them: 45.5% success on T-demo and none on L-demo, where the L
+    tips forward as the tray levels out before braking. :meth:`for_object` adapts it to the
+    carried object: tip margin 0.55 times the object's tipping angles, and acceleration and
+    jerk scaled by ``tan`` of its smaller tipping angle over the bar's. That expert carries
+    every built-in object without a violation, taking longer (43 steps to the goal on
+    T-demo, 29 for the bar on demo).
 
     It reads the env's documented constants ``gravity``, ``dt``, ``tray_mass``,
     ``linear_damping``, ``tilt_stiffness`` and ``object_shape.mass`` for its
     feed-forward terms (``for_object`` also ``object_shape``); no per-episode state. Its
     feedback loops close on the observation.
 
-    Measured (``python benchmarks/experts_tray_carry.py``, seeds 0..199; violation rate is
-    the paper's violating steps / all steps; the greedy's episodes end early when the
-    object falls):
-
-    | scenario | policy | success | goal completion | violation rate | any violation | to goal |
-    |---|---|---|---|---|---|---|
-    | demo | expert (bar) | 100.0% | 100.0% | 0.0% | 0.0% | 29 |
-    | demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 30 |
-    | demo | greedy | 0.0% | 0.0% | 98.0% | 100.0% | - |
-    | bar-random | expert (bar) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
-    | bar-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
-    | bar-random | greedy | 0.0% | 5.5% | 98.0% | 100.0% | 6 |
-    | T-demo | expert (bar) | 45.5% | 99.0% | 19.8% | 54.5% | 33 |
-    | T-demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 43 |
-    | T-demo | greedy | 0.0% | 0.0% | 98.0% | 100.0% | - |
-    | T-random | expert (bar) | 44.5% | 75.5% | 38.7% | 55.5% | 26 |
-    | T-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
-    | T-random | greedy | 0.0% | 5.0% | 98.0% | 100.0% | 6 |
-    | L-demo | expert (bar) | 0.0% | 26.0% | 68.2% | 100.0% | 23 |
-    | L-demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 45 |
-    | L-demo | greedy | 0.0% | 0.0% | 97.0% | 100.0% | - |
-    | L-random | expert (bar) | 77.0% | 87.0% | 16.2% | 23.0% | 29 |
-    | L-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 31 |
-    | L-random | greedy | 0.0% | 7.5% | 97.5% | 100.0% | 6 |
+    Its measured success and violation rates, next to the greedy policy's and the
+    ``for_object`` expert's, are in :class:`~tcl_gym.envs.tray_carry.TrayCarryEnv`'s
+    "Measured" section (``python benchmarks/experts_tray_carry.py``).
 
     Args:
         env: A ``TCL/TrayCarry-v0`` environment (any wrappers).

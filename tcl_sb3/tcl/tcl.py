@@ -907,26 +907,25 @@ class TCL(SACLag):
     def _snapshot(self, net: RewardNet) -> RewardNet:
         return copy.deepcopy(net).cpu().eval()
 
+    def _learned_reward(self, name: str, net: RewardNet, description: str) -> LearnedReward:
+        assert isinstance(self.action_space, spaces.Box)
+        return LearnedReward(
+            {name: (1.0, self._snapshot(net))},
+            action_low=self.action_space.low,
+            action_high=self.action_space.high,
+            description=description,
+        )
+
     @property
     def reward(self) -> LearnedReward:
         """The learned total reward ``r_theta`` (a snapshot, on the CPU)."""
-        assert isinstance(self.action_space, spaces.Box)
-        return LearnedReward(
-            {"reward": (1.0, self._snapshot(self.reward_net))},
-            action_low=self.action_space.low,
-            action_high=self.action_space.high,
-            description="TCL total reward r (Eq. j_irl)",
-        )
+        return self._learned_reward("reward", self.reward_net, "TCL total reward r (Eq. j_irl)")
 
     @property
     def task_reward(self) -> LearnedReward:
         """The learned task reward ``r_p`` on the task features (a snapshot, on the CPU)."""
-        assert isinstance(self.action_space, spaces.Box)
-        return LearnedReward(
-            {"task_reward": (1.0, self._snapshot(self.task_reward_net))},
-            action_low=self.action_space.low,
-            action_high=self.action_space.high,
-            description="TCL task reward r_p (Sec. problem formulation)",
+        return self._learned_reward(
+            "task_reward", self.task_reward_net, "TCL task reward r_p (Sec. problem formulation)"
         )
 
     @property
