@@ -184,8 +184,9 @@ def _assert_same(a: Any, b: Any) -> None:
         assert a == b
 
 
-def test_save_load_restores_every_net(tmp_path: Path) -> None:
-    model = TCL("MlpPolicy", "TCL/WallFollow-v0", **TINY)
+@pytest.mark.parametrize("structure", ["additive", "residual"])
+def test_save_load_restores_every_net(tmp_path: Path, structure: str) -> None:
+    model = TCL("MlpPolicy", "TCL/WallFollow-v0", reward_structure=structure, **TINY)
     model.learn(200)
     names, _ = model._get_torch_save_params()
     for name in ("reward_net", "task_reward_net", "task_critic", "task_critic_target"):
@@ -194,6 +195,7 @@ def test_save_load_restores_every_net(tmp_path: Path) -> None:
     model.save(tmp_path / "tcl.zip")
 
     loaded = TCL.load(tmp_path / "tcl.zip", env=gym.make("TCL/WallFollow-v0"))
+    assert loaded.reward_structure == structure
     _assert_same(_state(model), _state(loaded))
     np.testing.assert_array_equal(loaded._demo_next_obs, model._demo_next_obs)
     np.testing.assert_array_equal(loaded._demo_actions, model._demo_actions)
@@ -214,6 +216,41 @@ def test_save_load_restores_every_net(tmp_path: Path) -> None:
     np.testing.assert_array_equal(
         inference.constraint.cost(obs, act), model.constraint.cost(obs, act)
     )
+
+
+def test_additive_structure_keeps_the_constraint_off_the_task_inputs() -> None:
+    model = TCL("MlpPolicy", "TCL/WallFollow-v0", **TINY)
+    assert model.reward_structure == "additive"  # the default
+    assert model.constraint_obs_indices == [2]  # the env's declared d_wall
+    model.learn(150)
+    rng = np.random.default_rng(0)
+    obs = rng.normal(size=(32, 3))
+    act = rng.uniform(-1, 1, (32, 2))
+    cost = model.constraint.cost(obs, act)
+    assert np.ptp(cost) > 0.0  # a real function of d_wall
+    # c = -r_c reads d_wall only: moving the goal-relative displacement changes nothing
+    moved = obs.copy()
+    moved[:, :2] = rng.normal(size=(32, 2))
+    np.testing.assert_allclose(model.constraint.cost(moved, act), cost, rtol=0, atol=1e-6)
+    # ... and the state only (reward_inputs="state" by default)
+    np.testing.assert_allclose(model.constraint.cost(obs, -act), cost, rtol=0, atol=1e-6)
+    # r_theta = r_p + r_c exactly (Eq. problem), and the IRL step trains both terms
+    np.testing.assert_allclose(
+        model.reward.reward(obs, act),
+        model.task_reward.reward(obs, act) - model.constraint.cost(obs, act),
+        rtol=0,
+        atol=1e-5,
+    )
+    trained = {id(p) for group in model.reward_optimizer.param_groups for p in group["params"]}
+    assert {id(p) for p in model.task_reward_net.parameters()} <= trained
+    assert model.residual_reward_net is not None
+    assert {id(p) for p in model.residual_reward_net.parameters()} <= trained
+    # Without declared indices r_c reads every non-task index; explicit ones win
+    explicit = TCL("MlpPolicy", "TCL/Wipe-v0", constraint_obs_indices=[4], **TINY)
+    assert explicit.residual_reward_net is not None
+    assert explicit.residual_reward_net.obs_indices == [4]
+    with pytest.raises(ValueError, match="reward_structure"):
+        TCL("MlpPolicy", "TCL/WallFollow-v0", reward_structure="product", **TINY)  # type: ignore[arg-type]
 
 
 def test_deterministic_under_a_seed() -> None:
@@ -253,7 +290,8 @@ def test_progress_bar_and_state_only_linear_options() -> None:
         rd_update_freq=3,
     )
     model.learn(120, progress_bar=True)
-    assert model.reward_net.use_action is False  # type: ignore[union-attr]
+    assert model.residual_reward_net is not None
+    assert model.residual_reward_net.use_action is False
     assert len(model.task_reward_net.hidden_sizes) == 0  # type: ignore[union-attr]
 
 
@@ -424,12 +462,22 @@ class NormShiftEnv(ShiftEnv):
 
 def test_task_feature_transform_from_the_env() -> None:
     demos = _synthetic_demonstrations_2d()
-    model = TCL("MlpPolicy", NormShiftEnv(), demonstrations=demos, **TINY)
+    with pytest.raises(ValueError, match="constraint_obs_indices"):
+        TCL("MlpPolicy", NormShiftEnv(), demonstrations=demos, **TINY)  # no index left for r_c
+    model = TCL(
+        "MlpPolicy", NormShiftEnv(), demonstrations=demos, constraint_obs_indices=[1], **TINY
+    )
     assert model.task_feature_transform == "norm"
     assert model.task_reward_net.feature_transform == "norm"  # type: ignore[union-attr]
     model = TCL("MlpPolicy", ShiftEnv(), demonstrations=demos, **TINY)
     assert model.task_feature_transform == "none"
+    assert model.constraint_obs_indices == [1]  # no declared ones: the non-task index
     explicit = TCL(
-        "MlpPolicy", NormShiftEnv(), demonstrations=demos, task_feature_transform="none", **TINY
+        "MlpPolicy",
+        NormShiftEnv(),
+        demonstrations=demos,
+        task_feature_transform="none",
+        reward_structure="residual",
+        **TINY,
     )
     assert explicit.task_feature_transform == "none"

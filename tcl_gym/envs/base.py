@@ -90,6 +90,12 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     #: and Wipe). TCL's task reward uses it when not told otherwise.
     task_feature_transform: ClassVar[str] = "none"
 
+    #: Observation indices a task-agnostic constraint may read: the components that do
+    #: not locate the agent relative to its task (no goal-relative displacement, no
+    #: absolute position). TCL's additive reward structure gives its residual ``r_c`` these
+    #: inputs when not told otherwise. ``()``: every index not in ``task_feature_indices``.
+    constraint_feature_indices: ClassVar[tuple[int, ...]] = ()
+
     #: Goal tolerance ``tol`` of the reward ``r_E`` and of ``goal_reached``.
     goal_tolerance: float = 0.01
 

@@ -501,6 +501,9 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
 
     #: Observation indices of the task features ``[x_tray, x_goal]`` (the paper's two).
     task_feature_indices: ClassVar[tuple[int, ...]] = (0, 14)
+    #: The constraint's inputs: velocities and angles of the tray and the object, no
+    #: position (``x_tray``, ``x_obj`` and ``x_goal`` locate the task).
+    constraint_feature_indices: ClassVar[tuple[int, ...]] = (1, 2, 3, 4, 5, 6, 8, 9, 10, 11, 12, 13)
 
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},

@@ -305,6 +305,8 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     task_feature_indices: ClassVar[tuple[int, ...]] = (0, 1)
     #: The paper defines R_p "with a feature d only": the norm of the task features.
     task_feature_transform: ClassVar[str] = "norm"
+    #: The constraint's input: ``d_wall``, not the displacement from the goal.
+    constraint_feature_indices: ClassVar[tuple[int, ...]] = (2,)
 
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},

@@ -237,6 +237,9 @@ class WipeEnv(ConstrainedEnv):
     task_feature_indices: ClassVar[tuple[int, ...]] = (0,)
     #: The paper defines R_p "with a feature d only": the norm of the task features.
     task_feature_transform: ClassVar[str] = "norm"
+    #: The constraint's inputs: the bar's velocity and the normal force, not its
+    #: displacement from the goal.
+    constraint_feature_indices: ClassVar[tuple[int, ...]] = (2, 3, 4)
 
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},

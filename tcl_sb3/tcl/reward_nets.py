@@ -229,6 +229,42 @@ class MlpRewardNet(RewardNet):
         }
 
 
+class SumRewardNet(RewardNet):
+    """The sum of reward nets, ``sum_k net_k(obs, action)``, trained as one reward.
+
+    TCL's additive reward structure, ``r = r_p + r_c`` (paper Eq. problem's constraint
+    ``r = r_p + r_c``), with ``r_p`` and ``r_c`` as separate nets on their own inputs. Its
+    parameters are its terms'. It is saved term by term (as a
+    :class:`tcl_sb3.common.constraint.LearnedReward` of several terms), not as one net.
+
+    Args:
+        terms: The nets, all of the same observation and action sizes.
+
+    Raises:
+        ValueError: On no terms or nets of different sizes.
+    """
+
+    def __init__(self, *terms: RewardNet) -> None:
+        if not terms:
+            raise ValueError("A SumRewardNet needs at least one term.")
+        sizes = {(net.observation_dim, net.action_dim) for net in terms}
+        if len(sizes) != 1:
+            raise ValueError(f"The terms of a sum must share their sizes, got {sorted(sizes)}.")
+        super().__init__(terms[0].observation_dim, terms[0].action_dim)
+        self.terms = nn.ModuleList(terms)
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """The sum of the terms' rewards (see :meth:`RewardNet.forward`)."""
+        total = self.terms[0](obs, actions)
+        for net in self.terms[1:]:
+            total = total + net(obs, actions)
+        return total
+
+    def config(self) -> dict[str, Any]:
+        """Refuses: a sum is saved term by term (see the class docstring)."""
+        raise ValueError("A SumRewardNet is saved term by term: save a LearnedReward of its terms.")
+
+
 OutputTransform = Literal["sigmoid", "log_sigmoid"]
 OUTPUT_TRANSFORMS: tuple[OutputTransform, ...] = ("sigmoid", "log_sigmoid")
 
@@ -383,6 +419,7 @@ __all__ = [
     "MlpRewardNet",
     "OutputTransform",
     "RewardNet",
+    "SumRewardNet",
     "TransformedRewardNet",
     "n_parameters",
     "reward_net_from_config",

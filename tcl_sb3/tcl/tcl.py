@@ -56,12 +56,16 @@ from tcl_sb3.tcl.reward_nets import (
     GroundTruthRewardNet,
     MlpRewardNet,
     RewardNet,
+    SumRewardNet,
 )
 
 SelfTCL = TypeVar("SelfTCL", bound="TCL")
 
 RewardInputs = Literal["state", "state_action"]
 REWARD_INPUTS: tuple[RewardInputs, ...] = ("state", "state_action")
+
+RewardStructure = Literal["additive", "residual"]
+REWARD_STRUCTURES: tuple[RewardStructure, ...] = ("additive", "residual")
 
 
 class TCL(SACLag):
@@ -93,10 +97,22 @@ class TCL(SACLag):
             ``"none"``.
         task_reward_net_arch: Hidden layers of the ``r_p`` MLP; ``()`` makes ``r_p``
             linear in the features (the linear family of ``R_p``).
-        reward_inputs: Inputs of the total reward ``r_theta``: ``"state_action"``
-            (``r(s', a)``) or ``"state"`` (``r(s')``).
-        reward_obs_indices: The observation indices ``r_theta`` reads (``None``: all).
-        reward_net_arch: Hidden layers of the ``r_theta`` MLP.
+        reward_structure: How ``r_theta`` is built. ``"additive"``: ``r_theta = r_p + r_c``
+            with ``r_c`` its own MLP on ``constraint_obs_indices`` (the decomposition's
+            constraint ``r = r_p + r_c`` of Eq. problem built into the model; the IRL step
+            trains both terms, the decomposition step ``r_p``), so the constraint
+            ``c = -r_c`` reads only task-agnostic inputs. ``"residual"``: ``r_theta`` is
+            one MLP on ``reward_obs_indices`` and ``r_c = r_theta - r_p`` (the paper's
+            literal construction; ``c`` then reads every input of ``r_theta``).
+        constraint_obs_indices: The observation indices ``r_c`` reads in the additive
+            structure; ``None``: the env's ``constraint_feature_indices`` if it declares
+            them, else every index that is not a task feature.
+        reward_inputs: Inputs of ``r_c`` (additive) or ``r_theta`` (residual):
+            ``"state_action"`` (``r(s', a)``) or ``"state"`` (``r(s')``).
+        reward_obs_indices: The observation indices ``r_theta`` reads in the residual
+            structure (``None``: all).
+        reward_net_arch: Hidden layers of the ``r_c`` (additive) or ``r_theta`` (residual)
+            MLP.
         reward_activation: Activation of both reward MLPs (a name of
             :data:`tcl_sb3.tcl.reward_nets.ACTIVATIONS`).
         reward_lr: Adam learning rate of the reward step.
@@ -193,7 +209,9 @@ class TCL(SACLag):
         task_feature_indices: Sequence[int] | None = None,
         task_feature_transform: FeatureTransform | None = None,
         task_reward_net_arch: Sequence[int] = (64, 64),
-        reward_inputs: RewardInputs = "state_action",
+        reward_structure: RewardStructure = "additive",
+        constraint_obs_indices: Sequence[int] | None = None,
+        reward_inputs: RewardInputs = "state",
         reward_obs_indices: Sequence[int] | None = None,
         reward_net_arch: Sequence[int] = (64, 64),
         reward_activation: str = "relu",
@@ -249,6 +267,7 @@ class TCL(SACLag):
             if task_feature_transform is None
             else task_feature_transform,
             reward_inputs=reward_inputs,
+            reward_structure=reward_structure,
             reward_activation=reward_activation,
             positive_ints={
                 "reward_update_freq": reward_update_freq,
@@ -323,6 +342,10 @@ class TCL(SACLag):
         )
         self.task_feature_transform: FeatureTransform | None = task_feature_transform
         self.task_reward_net_arch = [int(s) for s in task_reward_net_arch]
+        self.reward_structure: RewardStructure = reward_structure
+        self.constraint_obs_indices = (
+            None if constraint_obs_indices is None else [int(i) for i in constraint_obs_indices]
+        )
         self.reward_inputs: RewardInputs = reward_inputs
         self.reward_obs_indices = (
             None if reward_obs_indices is None else [int(i) for i in reward_obs_indices]
@@ -375,15 +398,6 @@ class TCL(SACLag):
             self.task_feature_indices = self._env_task_feature_indices()
         if self.task_feature_transform is None:
             self.task_feature_transform = self._env_task_feature_transform()
-        # r_theta: the total reward of Eq. (j_irl)
-        self.reward_net = MlpRewardNet(
-            obs_dim,
-            act_dim,
-            obs_indices=self.reward_obs_indices,
-            use_action=self.reward_inputs == "state_action",
-            hidden_sizes=self.reward_net_arch,
-            activation=self.reward_activation,
-        ).to(self.device)
         # r_p in R_p: a function of the task features only (Sec. problem formulation)
         self.task_reward_net = MlpRewardNet(
             obs_dim,
@@ -394,13 +408,41 @@ class TCL(SACLag):
             hidden_sizes=self.task_reward_net_arch,
             activation=self.reward_activation,
         ).to(self.device)
+        self.residual_reward_net: MlpRewardNet | None = None
+        if self.reward_structure == "additive":
+            if self.constraint_obs_indices is None:
+                self.constraint_obs_indices = self._env_constraint_feature_indices(obs_dim)
+            # r_c on task-agnostic inputs, and r_theta = r_p + r_c (Eq. problem)
+            self.residual_reward_net = MlpRewardNet(
+                obs_dim,
+                act_dim,
+                obs_indices=self.constraint_obs_indices,
+                use_action=self.reward_inputs == "state_action",
+                hidden_sizes=self.reward_net_arch,
+                activation=self.reward_activation,
+            ).to(self.device)
+            self.reward_net = SumRewardNet(self.task_reward_net, self.residual_reward_net)
+        else:
+            # r_theta: the total reward of Eq. (j_irl), one net; r_c = r_theta - r_p
+            self.reward_net = MlpRewardNet(
+                obs_dim,
+                act_dim,
+                obs_indices=self.reward_obs_indices,
+                use_action=self.reward_inputs == "state_action",
+                hidden_sizes=self.reward_net_arch,
+                activation=self.reward_activation,
+            ).to(self.device)
         # Q_p(s, a): the task critic (full state and action), with a target copy
         self.task_critic = self._make_task_critic()
         self.task_critic_target = self._make_task_critic()
         self.task_critic_target.load_state_dict(self.task_critic.state_dict())
         self.task_critic_target.set_training_mode(False)
 
-        self.reward_optimizer = th.optim.Adam(self.reward_net.parameters(), lr=self.reward_lr)
+        reward_parameters = list(self.reward_net.parameters())
+        if self.residual_reward_net is not None and self.debug_ground_truth_task_reward:
+            # r_p is regressed on the true task reward; the IRL step fits r_c around it
+            reward_parameters = list(self.residual_reward_net.parameters())
+        self.reward_optimizer = th.optim.Adam(reward_parameters, lr=self.reward_lr)
         self.rd_optimizer = th.optim.Adam(
             [*self.task_critic.parameters(), *self.task_reward_net.parameters()], lr=self.rd_lr
         )
@@ -464,6 +506,26 @@ class TCL(SACLag):
         if not indices:
             raise ValueError(f"{message}; the env's `task_feature_indices` is empty.")
         return [int(i) for i in indices]
+
+    def _env_constraint_feature_indices(self, obs_dim: int) -> list[int]:
+        """``r_c``'s inputs: the env's declared ones, else the non-task observation indices."""
+        declared: Sequence[int] = ()
+        if self.env is not None:
+            try:
+                declared = self.env.get_attr("constraint_feature_indices", [0])[0]
+            except AttributeError:
+                declared = ()
+        if declared:
+            return [int(i) for i in declared]
+        task = set(self.task_feature_indices or ())
+        rest = [i for i in range(obs_dim) if i not in task]
+        if not rest:
+            raise ValueError(
+                "The additive reward structure needs inputs for r_c: every observation index "
+                "is a task feature. Pass `constraint_obs_indices=[...]` or use "
+                "`reward_structure='residual'`."
+            )
+        return rest
 
     def _env_task_feature_transform(self) -> FeatureTransform:
         """The env's declared transform of its task features (``"none"`` if it has none)."""
@@ -866,6 +928,17 @@ class TCL(SACLag):
     @property
     def reward(self) -> LearnedReward:
         """The learned total reward ``r_theta`` (a snapshot, on the CPU)."""
+        if self.residual_reward_net is not None:
+            assert isinstance(self.action_space, spaces.Box)
+            return LearnedReward(
+                {
+                    "task_reward": (1.0, self._snapshot(self.task_reward_net)),
+                    "residual_reward": (1.0, self._snapshot(self.residual_reward_net)),
+                },
+                action_low=self.action_space.low,
+                action_high=self.action_space.high,
+                description="TCL total reward r = r_p + r_c (Eq. j_irl, additive structure)",
+            )
         return self._learned_reward("reward", self.reward_net, "TCL total reward r (Eq. j_irl)")
 
     @property
@@ -877,23 +950,37 @@ class TCL(SACLag):
 
     @property
     def constraint(self) -> LearnedConstraint:
-        """The transferable constraint ``c = -r_c = r_p - r_theta`` (a snapshot, on the CPU).
+        """The transferable constraint ``c = -r_c`` (a snapshot, on the CPU).
 
+        ``-r_c`` itself in the additive structure, ``r_p - r_theta`` in the residual one.
         Its threshold is the paper's ``xi = max_{(s,a) in D_E} c(s, a)`` (Sec.
         "Generalization of Learned Constraints"): every demonstrated step is valid.
         """
         assert isinstance(self.action_space, spaces.Box)
-        constraint = LearnedConstraint.from_decomposition(
-            self._snapshot(self.reward_net),
-            self._snapshot(self.task_reward_net),
-            threshold=0.0,
-            action_low=self.action_space.low,
-            action_high=self.action_space.high,
-            description=(
-                f"TCL constraint c = r_p - r on {self._env_id or 'an env'}; threshold = max "
-                "of c over the demonstrations"
-            ),
-        )
+        where = self._env_id or "an env"
+        if self.residual_reward_net is not None:
+            constraint = LearnedConstraint(
+                {"residual_reward": (-1.0, self._snapshot(self.residual_reward_net))},
+                threshold=0.0,
+                action_low=self.action_space.low,
+                action_high=self.action_space.high,
+                description=(
+                    f"TCL constraint c = -r_c on {where} (additive structure); threshold = "
+                    "max of c over the demonstrations"
+                ),
+            )
+        else:
+            constraint = LearnedConstraint.from_decomposition(
+                self._snapshot(self.reward_net),
+                self._snapshot(self.task_reward_net),
+                threshold=0.0,
+                action_low=self.action_space.low,
+                action_high=self.action_space.high,
+                description=(
+                    f"TCL constraint c = r_p - r on {where}; threshold = max of c over the "
+                    "demonstrations"
+                ),
+            )
         assert self._demo_next_obs is not None and self._demo_actions is not None
         with th.no_grad():
             costs = constraint(th.tensor(self._demo_next_obs), th.tensor(self._demo_actions))
@@ -907,6 +994,7 @@ class TCL(SACLag):
             "demonstrations",
             "reward_net",
             "task_reward_net",
+            "residual_reward_net",
             "task_critic",
             "task_critic_target",
             "reward_optimizer",
@@ -942,6 +1030,7 @@ def _check_hyperparameters(
     *,
     task_feature_transform: str,
     reward_inputs: str,
+    reward_structure: str,
     reward_activation: str,
     positive_ints: dict[str, int],
     non_negative: dict[str, float],
@@ -955,6 +1044,10 @@ def _check_hyperparameters(
     if reward_inputs not in REWARD_INPUTS:
         raise ValueError(
             f"Unknown `reward_inputs` {reward_inputs!r}; valid ones are {REWARD_INPUTS}."
+        )
+    if reward_structure not in REWARD_STRUCTURES:
+        raise ValueError(
+            f"Unknown `reward_structure` {reward_structure!r}; valid ones are {REWARD_STRUCTURES}."
         )
     if reward_activation not in ACTIVATIONS:
         raise ValueError(
@@ -972,4 +1065,4 @@ def _check_hyperparameters(
             raise ValueError(f"`{name}` must be a finite number > 0, got {number!r}.")
 
 
-__all__ = ["REWARD_INPUTS", "TCL", "RewardInputs"]
+__all__ = ["REWARD_INPUTS", "REWARD_STRUCTURES", "TCL", "RewardInputs", "RewardStructure"]
