@@ -64,6 +64,7 @@ def demo(args: argparse.Namespace) -> int:
         episodes=args.episodes,
         seed=args.seed,
         demonstration_ratio=args.demo_ratio,
+        cost_mode=args.cost_mode,
         workers=args.workers,
         out=Path(args.out),
         progress=not args.no_progress,
@@ -145,24 +146,40 @@ def demos(args: argparse.Namespace) -> int:
     try:
         policy, name = _load_policy(args.expert, gym.make(args.env, **kwargs))
         trajectories, record = collect_demonstrations(
-            policy, args.env, n=args.n, seed=args.seed, env_kwargs=kwargs, expert_name=name
+            policy,
+            args.env,
+            n=args.n,
+            seed=args.seed,
+            env_kwargs=kwargs,
+            expert_name=name,
+            deterministic=not args.stochastic,
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from exc
     out = Path(args.out)
     save(out / "trajectories", trajectories)
     record.extra["scenario"] = args.scenario
-    record.extra["command"] = "tcl " + " ".join(
-        f"{k} {v}"
-        for k, v in (
-            ("demos --env", args.env),
-            ("--scenario", args.scenario),
-            ("--expert", args.expert),
-            ("--n", args.n),
-            ("--seed", args.seed),
+    record.extra["command"] = (
+        "tcl "
+        + " ".join(
+            f"{k} {v}"
+            for k, v in (
+                ("demos --env", args.env),
+                ("--scenario", args.scenario),
+                ("--expert", args.expert),
+                ("--n", args.n),
+                ("--seed", args.seed),
+            )
         )
+        + (" --stochastic" if args.stochastic else "")
     )
+    record.extra["deterministic"] = not args.stochastic
     record.extra["episode_steps"] = [len(t.acts) for t in trajectories]
+    if args.expert != "scripted":
+        # The demonstrator's actor as plain arrays, so evaluations can re-use it unpickled
+        from tcl_sb3.experts import EXPERT_FILE, save_policy_weights
+
+        save_policy_weights(policy, out / EXPERT_FILE)
     write_json_atomic(out / "record.json", dataclasses.asdict(record))
     print(
         f"wrote {len(trajectories)} demonstrations of {args.env} ({args.scenario}) by {name} "
@@ -193,6 +210,12 @@ def build_parser() -> argparse.ArgumentParser:
         default=0.25,
         help="share of the transfer minibatches from the relabelled demonstrations",
     )
+    p.add_argument(
+        "--cost-mode",
+        default="indicator",
+        help="how the transfer constrains the learned cost: 'indicator' (1[c > xi]) or 'raw' "
+        "(c - xi)",
+    )
     p.add_argument("--workers", type=int, default=2, help="processes for the two trainings")
     p.add_argument("--out", default="runs/demo", help="output folder")
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
@@ -208,6 +231,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     d.add_argument("--n", type=int, default=32, help="demonstrations to keep")
     d.add_argument("--seed", type=int, default=0, help="first episode seed")
+    d.add_argument(
+        "--stochastic",
+        action="store_true",
+        help="sample the model's actions (a rollout policy, as the paper's RCPO experts) "
+        "instead of taking its mean action",
+    )
     d.add_argument("--out", default="runs/demos", help="output folder")
     d.set_defaults(func=demos)
 

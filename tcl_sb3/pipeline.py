@@ -9,10 +9,10 @@
 2. **Transfer** (paper Sec. "Generalization of Learned Constraints"). SACLag trains a new
    policy in a novel scenario (e.g. random sinusoidal walls) with the env's task reward
    and the learned constraint at ``xi`` (:func:`tcl_sb3.transfer.transfer`).
-3. **References.** The demonstration expert (the scripted policy that recorded the
-   demonstrations) re-used unchanged, and an unconstrained SAC trained in the novel
-   scenario with the same budget and data (it ignores the constraint: the upper bound on
-   goal completion).
+3. **References.** The demonstration expert (the policy that recorded the shipped
+   demonstrations, :func:`tcl_sb3.experts.demonstration_expert`) re-used unchanged, and
+   an unconstrained SAC trained in the novel scenario with the same budget and data (it
+   ignores the constraint: the upper bound on goal completion).
 4. **Evaluation** with the ground-truth cost (:func:`tcl_sb3.evaluation.evaluate`), and a
    figure of the learned cost against the variable the true constraint reads (e.g.
    ``d_wall``), with the decomposition correlations of the paper's Fig. corr.
@@ -40,8 +40,8 @@ import gymnasium as gym
 import numpy as np
 
 import tcl_gym  # noqa: F401  (registers the TCL/ ids)
-from tcl_gym.experts import make_expert
 from tcl_sb3.common.io import write_json_atomic
+from tcl_sb3.experts import demonstration_expert
 
 logger = logging.getLogger(__name__)
 
@@ -76,6 +76,9 @@ class PipelineConfig:
         eval_seed: First reset seed of the evaluation episodes.
         demonstration_ratio: Share of the transfer learners' minibatches drawn from the
             relabelled demonstrations (0: none).
+        cost_mode: How the transfer constrains the learned cost
+            (:class:`~tcl_sb3.transfer.RewardDecompositionWrapper`): ``"indicator"``
+            (``1[c > xi]`` at a 1% per-step limit) or ``"raw"`` (``c - xi`` at 0).
         net_arch: Hidden layers of every network (the paper's (64, 64)).
         workers: Processes for the two independent trainings of steps 2-3 (1: in turn).
         tcl_kwargs: More :class:`~tcl_sb3.tcl.TCL` arguments (e.g. ``learning_starts``).
@@ -91,6 +94,7 @@ class PipelineConfig:
     seed: int = 0
     eval_seed: int = 10_000
     demonstration_ratio: float = 0.25
+    cost_mode: str = "indicator"
     net_arch: tuple[int, ...] = (64, 64)
     workers: int = 2
     tcl_kwargs: dict[str, Any] = field(default_factory=dict)
@@ -117,6 +121,10 @@ class PipelineConfig:
         for name in ("tcl_steps", "transfer_steps", "episodes", "workers"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}.")
+        from tcl_sb3.transfer import COST_MODES
+
+        if self.cost_mode not in COST_MODES:
+            raise ValueError(f"cost_mode must be one of {COST_MODES}, got {self.cost_mode!r}.")
         if not 0.0 <= self.demonstration_ratio < 1.0:
             raise ValueError(
                 f"demonstration_ratio must be in [0, 1), got {self.demonstration_ratio}."
@@ -171,6 +179,7 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
             env_kwargs,
             demonstrations=demos,
             demonstration_ratio=ratio,
+            cost_mode=job["cost_mode"],
             total_timesteps=int(job["steps"]),
             seed=seed,
             **common,
@@ -356,7 +365,12 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
         "out": str(out),
     }
     jobs = {
-        "transfer": {**base, "kind": "transfer", "constraint": str(constraint_path)},
+        "transfer": {
+            **base,
+            "kind": "transfer",
+            "constraint": str(constraint_path),
+            "cost_mode": config.cost_mode,
+        },
         "sac": {**base, "kind": "sac"},
     }
     logger.info(
@@ -382,7 +396,7 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
     timings["transfer_and_sac"] = time.perf_counter() - start
 
     # 4. The demonstration expert, unchanged, and the constraint figure
-    expert = make_expert(gym.make(config.env_id, **env_kwargs))
+    expert = demonstration_expert(config.env_id, gym.make(config.env_id, **env_kwargs))
     expert_metrics = evaluate(
         expert,
         config.env_id,

@@ -182,13 +182,14 @@ def test_small_protocol_end_to_end(small_run: tuple[Path, Any, float]) -> None:
     assert wall["scenarios"]["sinusoidal"]["trajectories"][0]["curve"]  # the wall, for figures
     expert = next(r for r in results if r["method"] == EXPERT and r["env_id"] == WALL)
     assert expert["correlations"] is None and expert["scenarios"]["sinusoidal"]["episodes"] == 2
-    # The expert succeeds on the test walls (its measured rate is 100%)
-    assert expert["scenarios"]["sinusoidal"]["task_success_rate"] == 1.0
+    # The shipped demonstrator (SACLag) reaches the goal on the test walls (measured: 100%
+    # of 100 walls, with 21% violating steps: it follows the demonstration wall's shape)
+    assert expert["scenarios"]["sinusoidal"]["goal_completion_rate"] == 1.0
 
     report = (out / "report.md").read_text()
     for heading in ("Fig. eval", "Fig. comparison-violation", "Fig. corr", "Fig. comparison"):
         assert heading in report
-    assert "Expert (scripted, reference)" in report and "SACLag on true cost" in report
+    assert "Demonstration expert (reference)" in report and "SACLag on true cost" in report
     for name in ("task_success", "goal_violation", "correlations", "trajectories"):
         png = out / "figures" / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name

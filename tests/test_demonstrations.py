@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import textwrap
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -194,6 +196,7 @@ def test_shipped_demonstrations(env_id: str) -> None:
     import gymnasium as gym
 
     from tcl_gym.experts import make_expert
+    from tcl_sb3.experts import demonstration_expert
 
     trajs = demos.load_demonstrations(env_id)
     record = demos.demonstration_record(env_id)
@@ -203,9 +206,18 @@ def test_shipped_demonstrations(env_id: str) -> None:
         assert traj.obs.shape == (101, *env.observation_space.shape)
         assert all(info["cost"] == 0.0 for info in traj.infos)
         assert traj.infos[-1]["is_success"]
-    # Provenance: replaying the recorded expert from the recorded seed gives the same data.
+    # Provenance: replaying the recorded expert (the scripted one, or the shipped weights of
+    # a trained one, sampled as recorded) from the recorded seed gives the same data.
+    expert = demonstration_expert(env_id, env)
+    if record["expert"].startswith("scripted"):
+        assert type(expert) is type(make_expert(env))
     fresh, _ = demos.collect_demonstrations(
-        make_expert(env), env_id, n=1, seed=record["seeds"][0], env_kwargs=record["env_kwargs"]
+        expert,
+        env_id,
+        n=1,
+        seed=record["seeds"][0],
+        env_kwargs=record["env_kwargs"],
+        deterministic=record["extra"].get("deterministic", True),
     )
     np.testing.assert_array_equal(fresh[0].obs, trajs[0].obs)
     np.testing.assert_array_equal(fresh[0].acts, trajs[0].acts)
@@ -239,3 +251,25 @@ def test_cli_demos(tmp_path: Path) -> None:
     assert (tmp_path / "record.json").exists()
     assert main(["demos", "--env", "TCL/Nope-v0", "--out", str(tmp_path)]) == 2
     assert main(["demos", "--expert", "missing.zip", "--out", str(tmp_path)]) == 2
+
+
+def test_cli_demos_stochastic_samples_the_policy(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from tcl_sb3.cli import main
+
+    seen: list[bool] = []
+    collect = demos.collect_demonstrations
+
+    def spy(*args: Any, **kwargs: Any) -> Any:
+        seen.append(kwargs["deterministic"])
+        return collect(*args, **kwargs)
+
+    monkeypatch.setattr(demos, "collect_demonstrations", spy)
+    for flags in ([], ["--stochastic"]):
+        out = tmp_path / str(len(seen))
+        assert main(["demos", "--env", "TCL/Wipe-v0", "--n", "1", "--out", str(out), *flags]) == 0
+        record = json.loads((out / "record.json").read_text())
+        assert record["extra"]["deterministic"] is (not flags)
+        assert record["extra"]["command"].endswith("--stochastic") is bool(flags)
+    assert seen == [True, False]

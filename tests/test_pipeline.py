@@ -32,12 +32,13 @@ def test_pipeline_end_to_end(tmp_path: Path) -> None:
     }
     for metrics in summary["policies"].values():
         assert metrics["episodes"] == 3 and 0.0 <= metrics["violation_rate"] <= 1.0
-    # The scripted demonstration expert succeeds on the novel walls (measured 100%)
-    assert summary["policies"]["demonstration expert (unchanged)"]["task_success_rate"] == 1.0
+    # The shipped demonstrator reaches the goal on the novel walls (measured: 100% of 100)
+    assert summary["policies"]["demonstration expert (unchanged)"]["goal_completion_rate"] == 1.0
     constraint = LearnedConstraint.load(tmp_path / "constraint.npz")
     assert constraint.threshold == pytest.approx(summary["constraint"]["threshold"])
     assert (tmp_path / "constraint.png").stat().st_size > 10_000
     assert (tmp_path / "transfer_policy.zip").exists() and (tmp_path / "sac_policy.zip").exists()
+    assert summary["config"]["cost_mode"] == "indicator"  # the default transfer cost
 
 
 def test_constraint_samples_carry_the_true_cost(tmp_path: Path) -> None:
@@ -68,3 +69,5 @@ def test_cli_demo_rejects_bad_options(tmp_path: Path, capsys: pytest.CaptureFixt
     assert main(["demo", "--tcl-steps", "0", "--out", str(tmp_path)]) == 2
     assert "tcl_steps must be >= 1" in capsys.readouterr().err
     assert main(["demo", "--demo-ratio", "1.5", "--out", str(tmp_path)]) == 2
+    assert main(["demo", "--cost-mode", "soft", "--out", str(tmp_path)]) == 2
+    assert "cost_mode must be one of" in capsys.readouterr().err

@@ -471,10 +471,10 @@ def _policy(job: Job, constraint: Any, kwargs: dict[str, Any]) -> Any:
     from tcl_sb3.transfer import transfer
 
     if job.method == EXPERT:
-        from tcl_gym.experts import make_expert
+        from tcl_sb3.experts import demonstration_expert
 
-        # A throwaway env gives the expert its spaces and documented constants (as `tcl demo`)
-        return make_expert(gym.make(job.env_id, **kwargs))
+        # The recorder of the shipped demonstrations, in the scenario's env (as `tcl demo`)
+        return demonstration_expert(job.env_id, gym.make(job.env_id, **kwargs))
     saclag_kwargs = copy.deepcopy(dict(job.saclag_kwargs))  # SB3 edits policy_kwargs
     demos = _demonstrations(job, for_transfer=True) if job.demonstration_ratio > 0 else None
     if demos is not None:

@@ -45,7 +45,7 @@ METHOD_LABELS = {
     "fc": "FC",
     "icrl": "ICRL",
     "tcl": "TCL",
-    EXPERT: "Expert (scripted, reference)",
+    EXPERT: "Demonstration expert (reference)",
     TRUE_COST: "SACLag on true cost (reference)",
 }
 #: The novel scenario drawn in the trajectory figure, per env (else the first non-"demo").

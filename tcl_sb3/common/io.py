@@ -56,6 +56,7 @@ def write_npz_atomic(path: Path, arrays: dict[str, np.ndarray]) -> Path:
             np.savez(file, **arrays)  # type: ignore[arg-type]
             file.flush()
             os.fsync(file.fileno())
+        os.chmod(tmp, 0o644)  # as write_json_atomic: mkstemp's 0600 would hide the file
         os.replace(tmp, path)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

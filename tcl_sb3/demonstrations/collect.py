@@ -82,7 +82,8 @@ def collect_demonstrations(
         env_kwargs: Constructor arguments for an env id.
         drop_violating: Discard episodes that violate the ground-truth constraint.
         max_episodes: Stop after this many episodes (default ``10 * n``).
-        deterministic: Passed to ``predict``.
+        deterministic: Passed to ``predict``. With ``False`` an SB3 model's random
+            generators are seeded with ``seed`` first, so sampled rollouts repeat.
         expert_name: Recorded in the returned record.
 
     Returns:
@@ -102,6 +103,9 @@ def collect_demonstrations(
     trajectories: list[TrajectoryLike] = []
     violating_steps = total_steps = successes = 0
     k = 0
+    seed_policy = getattr(policy, "set_random_seed", None)
+    if not deterministic and callable(seed_policy):
+        seed_policy(seed)  # sampled actions (SB3 models): the same seed, the same episodes
     while len(trajectories) < n and k < limit:
         obs, _ = env.reset(seed=seed + k)
         observations, actions, rewards, infos = [obs], [], [], []
