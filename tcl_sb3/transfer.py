@@ -120,8 +120,13 @@ class RewardDecompositionWrapper(gym.Wrapper[Any, Any, Any, Any]):
         Lagrangian ``r_p^new - lambda (c - xi)`` is exactly the paper's
         ``r_p^new + lambda r_c + lambda xi`` (shifting by ``xi`` keeps SACLag's limit
         non-negative whatever the sign of ``xi``);
-      - ``"indicator"``: ``1[c(s, a) > xi]``, the learned constraint's 0/1 violation, with
-        the per-step limit ``indicator_limit`` (the tolerated share of violating steps);
+      - ``"indicator"`` (default): ``1[c(s, a) > xi]``, the learned constraint's 0/1
+        violation, with the per-step limit ``indicator_limit`` (the tolerated share of
+        violating steps). It does not depend on the learned cost's scale, which IRL leaves
+        arbitrary: on WallFollow the learned ``c`` spans 0.02 over the whole band, so the
+        raw mode's Lagrangian needs a multiplier in the hundreds before the cost weighs
+        against the task reward (measured, 20k steps, seed 0: raw 41.7% violating steps,
+        indicator 0.00%; ``docs/algorithms/tcl.md``);
 
     * the env's own cost, if any, moves to ``info["true_cost"]`` (where
       :func:`tcl_sb3.evaluation.evaluate` reads the ground truth); the reset ``info`` too.
@@ -134,7 +139,7 @@ class RewardDecompositionWrapper(gym.Wrapper[Any, Any, Any, Any]):
             :class:`~tcl_sb3.common.constraint.LearnedReward` (e.g. ``tcl.task_reward``) or
             a callable on one (observation after the step, action) pair returning a number.
             ``None``: the env's reward.
-        cost_mode: ``"raw"`` or ``"indicator"`` (see above).
+        cost_mode: ``"indicator"`` (default) or ``"raw"`` (see above).
         indicator_limit: The per-step limit of the ``"indicator"`` mode, in ``[0, 1]``.
 
     Raises:
@@ -148,7 +153,7 @@ class RewardDecompositionWrapper(gym.Wrapper[Any, Any, Any, Any]):
         constraint: Constraint | str | os.PathLike[str],
         task_reward: TaskReward | None = None,
         *,
-        cost_mode: CostMode = "raw",
+        cost_mode: CostMode = "indicator",
         indicator_limit: float = 0.01,
     ) -> None:
         super().__init__(env)
@@ -261,7 +266,7 @@ def transfer(
     env_kwargs: Mapping[str, Any] | None = None,
     *,
     task_reward: TaskReward | None = None,
-    cost_mode: CostMode = "raw",
+    cost_mode: CostMode = "indicator",
     indicator_limit: float = 0.01,
     demonstrations: Demonstrations | None = None,
     total_timesteps: int = 50_000,
@@ -275,8 +280,9 @@ def transfer(
 
     The env is ``gym.make(env_id, **env_kwargs)`` in a :class:`RewardDecompositionWrapper`
     (``n_envs`` copies in a ``DummyVecEnv``), and SACLag's per-step cost limit is the
-    wrapper's :attr:`~RewardDecompositionWrapper.cost_limit` (the paper's ``xi``, shifted,
-    in ``"raw"`` mode). The multiplier's step size defaults to ``lagrange_lr=1e-3``: with
+    wrapper's :attr:`~RewardDecompositionWrapper.cost_limit` (the share of steps over the
+    paper's ``xi`` in the default ``"indicator"`` mode, ``xi`` itself, shifted, in
+    ``"raw"`` mode). The multiplier's step size defaults to ``lagrange_lr=1e-3``: with
     SACLag's 0.01 the multiplier of WallFollow rose to about 22 during the early, violating
     rollouts and froze the policy near its start (measured, ``docs/algorithms/sac_lag.md``).
 
@@ -286,7 +292,7 @@ def transfer(
         env_id: The env of the new task, e.g. ``"TCL/WallFollow-v0"``.
         env_kwargs: Its constructor arguments, e.g. ``{"wall": "sinusoidal"}``.
         task_reward: The new task reward (``None``: the env's reward).
-        cost_mode: ``"raw"`` or ``"indicator"``.
+        cost_mode: ``"indicator"`` (default) or ``"raw"``.
         indicator_limit: The per-step limit of the ``"indicator"`` mode.
         demonstrations: Optional prior transitions (e.g. the demonstrations the constraint
             was learned from) that SACLag mixes into its minibatches, relabelled with the

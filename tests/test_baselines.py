@@ -141,7 +141,8 @@ def test_learned_constraint_transfers_and_round_trips(name: str, tmp_path: Path)
     wrapped.reset(seed=0)
     obs, _, _, _, info = wrapped.step(actions[0])
     assert info["learned_cost"] == pytest.approx(float(constraint.cost(obs, actions[0])))
-    assert info["cost"] == pytest.approx(info["learned_cost"] - constraint.threshold)
+    # the default indicator mode: 1[c > xi]
+    assert info["cost"] == float(info["learned_cost"] > constraint.threshold)
 
 
 def test_the_evaluation_reads_the_ground_truth_under_a_baseline_constraint() -> None:

@@ -45,8 +45,9 @@ def rollout(env: gym.Env, steps: int = 30) -> list[tuple[np.ndarray, np.ndarray,
 
 def test_raw_mode_puts_the_learned_cost_in_info_and_keeps_the_true_one() -> None:
     constraint = wall_constraint(threshold=0.3)
-    env = RewardDecompositionWrapper(gym.make(ENV_ID), constraint)
+    env = RewardDecompositionWrapper(gym.make(ENV_ID), constraint, cost_mode="raw")
     assert env.cost_limit == 0.0
+    assert RewardDecompositionWrapper(gym.make(ENV_ID), constraint).cost_mode == "indicator"
     _, info = env.reset(seed=0)
     assert "cost" not in info and "true_cost" in info
     truth = gym.make(ENV_ID)
@@ -121,6 +122,7 @@ def test_transfer_trains_saclag_under_the_learned_constraint(tmp_path: Path) -> 
         batch_size=16,
         buffer_size=1000,
         policy_kwargs=dict(net_arch=[8, 8]),
+        cost_mode="raw",
     )
     assert isinstance(model, SACLag) and model.cost_limit == 0.0
     assert model.num_timesteps == 150
@@ -128,8 +130,7 @@ def test_transfer_trains_saclag_under_the_learned_constraint(tmp_path: Path) -> 
         constraint.save(tmp_path / "c.npz"),
         ENV_ID,
         {"wall": "sinusoidal"},
-        cost_mode="indicator",
-        indicator_limit=0.02,
+        indicator_limit=0.02,  # the default indicator mode
         total_timesteps=60,
         seed=0,
         learning_starts=50,
@@ -180,6 +181,7 @@ def test_transfer_with_demonstrations_relabels_them() -> None:
         ENV_ID,
         {"wall": "sinusoidal"},
         demonstrations=load_demonstrations(ENV_ID)[:2],
+        cost_mode="raw",  # exact labels c - xi (the indicator mode: test_batched_labels...)
         total_timesteps=100,
         seed=0,
         learning_starts=50,

@@ -101,7 +101,7 @@ class Job:
     method_kwargs: Mapping[str, Any] = field(default_factory=dict, hash=False)
     saclag_kwargs: Mapping[str, Any] = field(default_factory=dict, hash=False)
     demonstration_ratio: float = 0.0
-    cost_mode: str = "raw"
+    cost_mode: str = "indicator"
     indicator_limit: float = 0.01
     true_cost_limit: float = 0.0
     correlation_scenario: str | None = None

@@ -108,7 +108,7 @@ class Protocol:
     trajectories: int = 3
     eval_seed: int = 10_000
     transfer_demonstration_ratio: float = 0.25
-    cost_mode: CostMode = "raw"
+    cost_mode: CostMode = "indicator"
     indicator_limit: float = 0.01
     true_cost_limit: float = 0.0
     saclag_kwargs: Mapping[str, Any] = field(default_factory=dict, hash=False)
