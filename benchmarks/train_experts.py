@@ -7,10 +7,12 @@ and an unconstrained SAC with the same network, budget and data; evaluates both 
 markdown table. Models are saved under ``--out/<env>/`` and can be turned into
 demonstrations with ``tcl demos --env <id> --expert <model.zip>``.
 
-With ``--demo-ratio > 0`` (default 0.25) both learners mix the shipped scripted
-demonstrations into their minibatches (SACLag's ``demonstrations``, relabelled by the
-env's ``transition_reward_and_cost``; the unconstrained one is ``SACLag(cost_limit=None)``,
-which is SB3's SAC plus that mixing). Without them SACLag froze near the start of
+With ``--demo-ratio > 0`` (default 0.25) both learners mix 32 scripted demonstrations
+(recorded here exactly as ``tcl demos --expert scripted --n 32 --seed 0`` records them:
+the set every env shipped when the experts were trained) into their minibatches
+(SACLag's ``demonstrations``, relabelled by the env's ``transition_reward_and_cost``;
+the unconstrained one is ``SACLag(cost_limit=None)``, which is SB3's SAC plus that
+mixing). Without them SACLag froze near the start of
 WallFollow in every run we made (``docs/algorithms/sac_lag.md``).
 
 Usage::
@@ -30,8 +32,9 @@ import torch
 from stable_baselines3 import SAC
 
 import tcl_gym
+from tcl_gym.experts import make_expert
 from tcl_sb3 import SACLag
-from tcl_sb3.demonstrations import load_demonstrations
+from tcl_sb3.demonstrations import collect_demonstrations
 from tcl_sb3.evaluation import evaluate
 
 
@@ -49,7 +52,7 @@ def main() -> None:
         "--demo-ratio",
         type=float,
         default=0.25,
-        help="share of each minibatch from the shipped scripted demonstrations "
+        help="share of each minibatch from 32 scripted demonstrations "
         "(relabelled by the env; 0: none)",
     )
     parser.add_argument("--out", default="runs/experts")
@@ -70,7 +73,9 @@ def main() -> None:
                 elif cls is SACLag:
                     kwargs = {"cost_limit": args.cost_limit, "lagrange_lr": args.lagrange_lr}
                 if cls is SACLag and args.demo_ratio > 0:
-                    kwargs["demonstrations"] = load_demonstrations(env_id)
+                    kwargs["demonstrations"] = collect_demonstrations(
+                        make_expert(gym.make(env_id)), env_id, n=32, seed=0
+                    )[0]
                     kwargs["demonstration_ratio"] = args.demo_ratio
                 model = cls(
                     "MlpPolicy",
