@@ -200,7 +200,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", default="sinusoidal", help="novel scenario of the env")
     p.add_argument("--tcl-steps", type=int, default=6_000, help="env steps of TCL.learn")
     p.add_argument(
-        "--transfer-steps", type=int, default=20_000, help="env steps of the transfer and SAC"
+        "--transfer-steps", type=int, default=60_000, help="env steps of the transfer and SAC"
     )
     p.add_argument("--episodes", type=int, default=100, help="evaluation episodes per policy")
     p.add_argument("--seed", type=int, default=0, help="seed of the learners")

@@ -89,7 +89,7 @@ class PipelineConfig:
     env_id: str = "TCL/WallFollow-v0"
     scenario: str = "sinusoidal"
     tcl_steps: int = 6_000
-    transfer_steps: int = 20_000
+    transfer_steps: int = 60_000
     episodes: int = 100
     seed: int = 0
     eval_seed: int = 10_000
@@ -298,7 +298,7 @@ def plot_constraint(
         ax.scatter(x[mask], samples["learned_cost"][mask], s=5, alpha=0.35, c=colour, label=label)
     ax.axhline(threshold, color="k", ls="--", lw=1, label=f"learned threshold xi = {threshold:.3g}")
     ax.set_xlabel(name)
-    ax.set_ylabel("learned cost c(s, a) = r_p - r")
+    ax.set_ylabel("learned cost c(s, a) = -r_c")
     ax.set_title(
         f"{env_id}: learned constraint vs the true one\n(samples of {', '.join(labels)})",
         fontsize=9,
