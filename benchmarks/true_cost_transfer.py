@@ -31,6 +31,9 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--out", default="runs/true_cost_transfer")
     parser.add_argument("--results", default="benchmarks/results/true_cost_transfer.json")
+    parser.add_argument(
+        "--saclag", default="{}", help="more SACLag keyword arguments, JSON (e.g. the multiplier)"
+    )
     args = parser.parse_args()
     config = PipelineConfig(env_id=args.env, scenario=args.scenario)
     config.validate()
@@ -46,6 +49,7 @@ def main() -> None:
             "demonstration_ratio": config.demonstration_ratio,
             "net_arch": list(config.net_arch),
             "out": f"{args.out}/seed{seed}",
+            "saclag_kwargs": json.loads(args.saclag),
         }
         for seed in args.seeds
     ]

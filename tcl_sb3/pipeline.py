@@ -161,7 +161,7 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
     from tcl_sb3.demonstrations import load_demonstrations
     from tcl_sb3.evaluation import evaluate
     from tcl_sb3.sac_lag import SACLag
-    from tcl_sb3.transfer import transfer
+    from tcl_sb3.transfer import TRANSFER_MULTIPLIER, transfer
 
     torch.set_num_threads(1)
     env_id, env_kwargs, seed = job["env_id"], dict(job["env_kwargs"]), int(job["seed"])
@@ -181,6 +181,7 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
             demonstration_ratio=ratio,
             cost_mode=job["cost_mode"],
             total_timesteps=int(job["steps"]),
+            **job.get("saclag_kwargs", {}),
             seed=seed,
             **common,
         )
@@ -193,7 +194,8 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
             "MlpPolicy",
             env,
             cost_limit=TRUE_COST_LIMIT if true_cost else None,
-            lagrange_lr=1e-3,
+            **(TRANSFER_MULTIPLIER if true_cost else {}),
+            **job.get("saclag_kwargs", {}),
             demonstrations=demos,
             demonstration_ratio=ratio,
             seed=seed,

@@ -37,6 +37,10 @@ from tcl_sb3.sac_lag import SACLag
 CostMode = Literal["raw", "indicator"]
 COST_MODES: tuple[CostMode, ...] = ("raw", "indicator")
 
+#: The multiplier rule of transfer (and of the true-cost references that bound it), the
+#: defaults :func:`transfer` gives SACLag. See :func:`transfer` for the measurements.
+TRANSFER_MULTIPLIER: dict[str, Any] = {"lagrange_lr": 1e-3}
+
 TaskReward = LearnedFunction | Callable[[Any, Any], Any]
 
 
@@ -327,7 +331,8 @@ def transfer(
     cost_limit = wrapper.get_wrapper_attr("cost_limit")
     saclag_kwargs.setdefault("cost_limit", cost_limit)
     saclag_kwargs.setdefault("cost_limit_type", "per_step")
-    saclag_kwargs.setdefault("lagrange_lr", 1e-3)
+    for key, value in TRANSFER_MULTIPLIER.items():
+        saclag_kwargs.setdefault(key, value)
     model = SACLag("MlpPolicy", env, seed=seed, demonstrations=demonstrations, **saclag_kwargs)
     model.learn(total_timesteps, callback=callback, progress_bar=progress_bar)
     return model

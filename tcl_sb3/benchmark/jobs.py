@@ -55,9 +55,6 @@ RESULT_FORMAT = "tcl_sb3.benchmark.result"
 RESULT_VERSION = 1
 #: What transfer reads of a learned constraint (:class:`tcl_sb3.transfer.Constraint`).
 CONSTRAINT_ATTRIBUTES = ("cost", "threshold", "observation_dim", "action_dim")
-#: The multiplier step of :func:`tcl_sb3.transfer.transfer` (its default), also given to the
-#: true-cost reference so that both run the same SACLag.
-TRANSFER_LAGRANGE_LR = 1e-3
 
 
 @dataclass(frozen=True)
@@ -468,7 +465,7 @@ def _run(job: Job, result: dict[str, Any]) -> None:
 def _policy(job: Job, constraint: Any, kwargs: dict[str, Any]) -> Any:
     """The policy evaluated in one scenario (see the module docstring)."""
     from tcl_sb3.sac_lag import SACLag
-    from tcl_sb3.transfer import transfer
+    from tcl_sb3.transfer import TRANSFER_MULTIPLIER, transfer
 
     if job.method == EXPERT:
         from tcl_sb3.experts import demonstration_expert
@@ -484,7 +481,8 @@ def _policy(job: Job, constraint: Any, kwargs: dict[str, Any]) -> Any:
         # the demonstrations), with transfer's multiplier step
         saclag_kwargs.setdefault("cost_limit", job.true_cost_limit)
         saclag_kwargs.setdefault("cost_limit_type", "per_step")
-        saclag_kwargs.setdefault("lagrange_lr", TRANSFER_LAGRANGE_LR)
+        for key, value in TRANSFER_MULTIPLIER.items():
+            saclag_kwargs.setdefault(key, value)
         model = SACLag(
             "MlpPolicy",
             gym.make(job.env_id, **kwargs),
