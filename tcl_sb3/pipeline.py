@@ -161,7 +161,7 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
     from tcl_sb3.demonstrations import load_demonstrations
     from tcl_sb3.evaluation import evaluate
     from tcl_sb3.sac_lag import SACLag
-    from tcl_sb3.transfer import TRANSFER_MULTIPLIER, transfer
+    from tcl_sb3.transfer import transfer, with_transfer_multiplier
 
     torch.set_num_threads(1)
     env_id, env_kwargs, seed = job["env_id"], dict(job["env_kwargs"]), int(job["seed"])
@@ -194,8 +194,7 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
             "MlpPolicy",
             env,
             cost_limit=TRUE_COST_LIMIT if true_cost else None,
-            **(TRANSFER_MULTIPLIER if true_cost else {}),
-            **job.get("saclag_kwargs", {}),
+            **(with_transfer_multiplier(job.get("saclag_kwargs", {})) if true_cost else {}),
             demonstrations=demos,
             demonstration_ratio=ratio,
             seed=seed,

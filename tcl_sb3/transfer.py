@@ -39,7 +39,25 @@ COST_MODES: tuple[CostMode, ...] = ("raw", "indicator")
 
 #: The multiplier rule of transfer (and of the true-cost references that bound it), the
 #: defaults :func:`transfer` gives SACLag. See :func:`transfer` for the measurements.
-TRANSFER_MULTIPLIER: dict[str, Any] = {"lagrange_lr": 1e-3}
+TRANSFER_MULTIPLIER: dict[str, Any] = {"lagrange_update": "pid", "pid_kp": 1.0, "pid_ki": 1e-4}
+_MULTIPLIER_KEYS = ("lagrange_update", "lagrange_lr", "pid_kp", "pid_ki", "pid_kd")
+
+
+def with_transfer_multiplier(saclag_kwargs: Mapping[str, Any]) -> dict[str, Any]:
+    """``saclag_kwargs`` plus :data:`TRANSFER_MULTIPLIER` unless they set a multiplier rule.
+
+    Args:
+        saclag_kwargs: SACLag keyword arguments.
+
+    Returns:
+        A new dict: the arguments as given if any of them configures the multiplier
+        (``lagrange_update``, ``lagrange_lr`` or a PID gain), else with the transfer's.
+    """
+    kwargs = dict(saclag_kwargs)
+    if not any(key in kwargs for key in _MULTIPLIER_KEYS):
+        kwargs.update(TRANSFER_MULTIPLIER)
+    return kwargs
+
 
 TaskReward = LearnedFunction | Callable[[Any, Any], Any]
 
@@ -286,9 +304,16 @@ def transfer(
     (``n_envs`` copies in a ``DummyVecEnv``), and SACLag's per-step cost limit is the
     wrapper's :attr:`~RewardDecompositionWrapper.cost_limit` (the share of steps over the
     paper's ``xi`` in the default ``"indicator"`` mode, ``xi`` itself, shifted, in
-    ``"raw"`` mode). The multiplier's step size defaults to ``lagrange_lr=1e-3``: with
-    SACLag's 0.01 the multiplier of WallFollow rose to about 22 during the early, violating
-    rollouts and froze the policy near its start (measured, ``docs/algorithms/sac_lag.md``).
+    ``"raw"`` mode). The multiplier follows a PID Lagrangian (Stooke et al. 2020) with ``pid_kp=1``,
+    ``pid_ki=1e-4`` (:data:`TRANSFER_MULTIPLIER`; any multiplier argument given replaces
+    the whole rule): on WallFollow's random walls (60k steps, three seeds, the same learned
+    constraints) it reached 100 / 97 / 100% task success with 0.00 / 0.06 / 0.00%
+    violating steps, where the plain gradient rule with step 1e-3 (the earlier default)
+    reached 0 / 100 / 98%, its first seed safe but frozen near the start with the
+    multiplier at 7.0 (it rises by up to ``lr`` per step during the early violating
+    rollouts and falls by only ``lr * limit`` once safe); the proportional term lets the
+    PID multiplier fall as soon as the policy is safe (it ended at 0.57-0.75).
+    Measured: ``docs/results.md``, ``benchmarks/transfer_ablation.py``.
 
     Args:
         constraint: The learned constraint (any :class:`Constraint`), or the path of its
@@ -331,8 +356,7 @@ def transfer(
     cost_limit = wrapper.get_wrapper_attr("cost_limit")
     saclag_kwargs.setdefault("cost_limit", cost_limit)
     saclag_kwargs.setdefault("cost_limit_type", "per_step")
-    for key, value in TRANSFER_MULTIPLIER.items():
-        saclag_kwargs.setdefault(key, value)
+    saclag_kwargs = with_transfer_multiplier(saclag_kwargs)
     model = SACLag("MlpPolicy", env, seed=seed, demonstrations=demonstrations, **saclag_kwargs)
     model.learn(total_timesteps, callback=callback, progress_bar=progress_bar)
     return model

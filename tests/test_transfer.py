@@ -194,4 +194,24 @@ def test_transfer_with_demonstrations_relabels_them() -> None:
         model._demo_next_obs, model.policy.unscale_action(model._demo_actions)
     )
     np.testing.assert_allclose(model._demo_costs, expected - 0.1, rtol=1e-5, atol=1e-5)
-    assert model.lagrange.lr == 1e-3
+    # transfer's multiplier rule (TRANSFER_MULTIPLIER): PID, kp 1, ki 1e-4
+    assert model.lagrange.update_rule == "pid"
+    assert (model.lagrange.kp, model.lagrange.ki) == (1.0, 1e-4)
+
+
+def test_transfer_multiplier_default_and_override() -> None:
+    from tcl_sb3.transfer import TRANSFER_MULTIPLIER, with_transfer_multiplier
+
+    assert with_transfer_multiplier({"batch_size": 8}) == {"batch_size": 8, **TRANSFER_MULTIPLIER}
+    # A multiplier argument replaces the whole rule (no PID gains mixed into a gradient rule)
+    assert with_transfer_multiplier({"lagrange_lr": 1e-3}) == {"lagrange_lr": 1e-3}
+    model = transfer(
+        wall_constraint(threshold=0.1),
+        ENV_ID,
+        total_timesteps=10,
+        seed=0,
+        learning_starts=5,
+        lagrange_lr=1e-3,
+        policy_kwargs=dict(net_arch=[8]),
+    )
+    assert model.lagrange.update_rule == "gradient" and model.lagrange.lr == 1e-3

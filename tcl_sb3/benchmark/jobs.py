@@ -465,7 +465,7 @@ def _run(job: Job, result: dict[str, Any]) -> None:
 def _policy(job: Job, constraint: Any, kwargs: dict[str, Any]) -> Any:
     """The policy evaluated in one scenario (see the module docstring)."""
     from tcl_sb3.sac_lag import SACLag
-    from tcl_sb3.transfer import TRANSFER_MULTIPLIER, transfer
+    from tcl_sb3.transfer import transfer, with_transfer_multiplier
 
     if job.method == EXPERT:
         from tcl_sb3.experts import demonstration_expert
@@ -481,8 +481,7 @@ def _policy(job: Job, constraint: Any, kwargs: dict[str, Any]) -> Any:
         # the demonstrations), with transfer's multiplier step
         saclag_kwargs.setdefault("cost_limit", job.true_cost_limit)
         saclag_kwargs.setdefault("cost_limit_type", "per_step")
-        for key, value in TRANSFER_MULTIPLIER.items():
-            saclag_kwargs.setdefault(key, value)
+        saclag_kwargs = with_transfer_multiplier(saclag_kwargs)
         model = SACLag(
             "MlpPolicy",
             gym.make(job.env_id, **kwargs),
