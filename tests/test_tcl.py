@@ -251,6 +251,16 @@ def test_additive_structure_keeps_the_constraint_off_the_task_inputs() -> None:
     assert explicit.residual_reward_net.obs_indices == [4]
     with pytest.raises(ValueError, match="reward_structure"):
         TCL("MlpPolicy", "TCL/WallFollow-v0", reward_structure="product", **TINY)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="constraint_obs_indices"):
+        TCL("MlpPolicy", "TCL/WallFollow-v0", reward_obs_indices=[2], **TINY)
+    with pytest.raises(ValueError, match="reward_obs_indices"):
+        TCL(
+            "MlpPolicy",
+            "TCL/WallFollow-v0",
+            reward_structure="residual",
+            constraint_obs_indices=[2],
+            **TINY,
+        )
 
 
 def test_deterministic_under_a_seed() -> None:

@@ -288,6 +288,17 @@ class TCL(SACLag):
             },
             positive={"reward_lr": reward_lr, "rd_lr": rd_lr},
         )
+        if reward_structure == "additive" and reward_obs_indices is not None:
+            raise ValueError(
+                "`reward_obs_indices` selects the inputs of the one-net total reward of "
+                "reward_structure='residual'; with 'additive' pass `constraint_obs_indices` "
+                "(the inputs of r_c) instead."
+            )
+        if reward_structure == "residual" and constraint_obs_indices is not None:
+            raise ValueError(
+                "`constraint_obs_indices` are the inputs of r_c in reward_structure="
+                "'additive'; with 'residual' pass `reward_obs_indices` instead."
+            )
         if not 0.0 <= policy_demo_ratio < 1.0:
             raise ValueError(f"`policy_demo_ratio` must be in [0, 1), got {policy_demo_ratio}.")
         if kl_coef > 0.0 and rd_uniform_samples + rd_policy_samples < 2:
