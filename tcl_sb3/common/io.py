@@ -8,10 +8,32 @@ from __future__ import annotations
 import json
 import os
 import tempfile
+from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 import numpy as np
+
+
+def _write_atomic(path: Path, write: Callable[[IO[Any]], object], *, binary: bool) -> Path:
+    """Call ``write(file)`` on a temporary file beside ``path``, then ``os.replace`` it.
+
+    The file is flushed and fsynced before the rename, made world-readable (``mkstemp``'s
+    0600 would hide results from the rest of a team), and removed if anything fails.
+    """
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb" if binary else "w") as file:
+            write(file)
+            file.flush()
+            os.fsync(file.fileno())
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+    return path
 
 
 def write_json_atomic(path: Path, data: Any) -> Path:
@@ -24,19 +46,9 @@ def write_json_atomic(path: Path, data: Any) -> Path:
     Returns:
         The path.
     """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w") as fh:
-            json.dump(data, fh, indent=1, allow_nan=False)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.chmod(tmp, 0o644)  # mkstemp's 0600 would hide results from the rest of a team
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return _write_atomic(
+        path, lambda file: json.dump(data, file, indent=1, allow_nan=False), binary=False
+    )
 
 
 def write_npz_atomic(path: Path, arrays: dict[str, np.ndarray]) -> Path:
@@ -49,19 +61,7 @@ def write_npz_atomic(path: Path, arrays: dict[str, np.ndarray]) -> Path:
     Returns:
         The path.
     """
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as file:
-            np.savez(file, **arrays)  # type: ignore[arg-type]
-            file.flush()
-            os.fsync(file.fileno())
-        os.chmod(tmp, 0o644)  # as write_json_atomic: mkstemp's 0600 would hide the file
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
-    return path
+    return _write_atomic(path, lambda file: np.savez(file, **arrays), binary=True)  # type: ignore[arg-type]
 
 
 __all__ = ["write_json_atomic", "write_npz_atomic"]
