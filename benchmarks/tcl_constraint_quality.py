@@ -29,7 +29,7 @@ import torch
 from tcl_sb3.common.io import write_json_atomic
 from tcl_sb3.evaluation import decomposition_correlations
 from tcl_sb3.experts import demonstration_expert
-from tcl_sb3.pipeline import _flag_agreement, constraint_samples, env_class
+from tcl_sb3.pipeline import constraint_samples, env_class, flag_agreement
 from tcl_sb3.tcl import TCL
 
 
@@ -68,7 +68,7 @@ def score(env_id: str, scenario: str, kwargs: dict[str, Any], seed: int, steps: 
         "seed": seed,
         "train_seconds": seconds,
         "threshold": constraint.threshold,
-        **_flag_agreement(samples, constraint.threshold),
+        **flag_agreement(samples, constraint.threshold),
         "corr(r_E, r_c)": float(corr.task_vs_residual),
         "corr(-c_E, r_c)": float(corr.constraint_vs_residual),
     }

@@ -443,7 +443,7 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
         "constraint": {
             "threshold": constraint.threshold,
             "file": str(constraint_path),
-            "learned_flags_true_violations": _flag_agreement(samples, constraint.threshold),
+            "learned_flags_true_violations": flag_agreement(samples, constraint.threshold),
         },
         "correlations": {
             "corr(r_E, r_c)": _finite(correlations.task_vs_residual),
@@ -462,8 +462,17 @@ def _finite(value: float) -> float | None:
     return None if not math.isfinite(value) else float(value)
 
 
-def _flag_agreement(samples: Mapping[str, np.ndarray], threshold: float) -> dict[str, float | None]:
-    """How often ``c > xi`` agrees with ``c_E = 1`` on the figure's samples."""
+def flag_agreement(samples: Mapping[str, np.ndarray], threshold: float) -> dict[str, float | None]:
+    """How often ``c > xi`` agrees with ``c_E = 1`` on samples of :func:`constraint_samples`.
+
+    Args:
+        samples: The samples (``learned_cost`` and ``true_cost`` arrays).
+        threshold: The learned threshold ``xi``.
+
+    Returns:
+        The share of truly violating steps flagged and of valid steps flagged (``None``
+        where there are none).
+    """
     flagged = samples["learned_cost"] > threshold
     violated = samples["true_cost"] > 0.0
     return {
@@ -476,6 +485,7 @@ __all__ = [
     "CONSTRAINT_VARIABLES",
     "PipelineConfig",
     "constraint_samples",
+    "flag_agreement",
     "plot_constraint",
     "run_pipeline",
 ]

@@ -419,30 +419,22 @@ class TCL(SACLag):
             hidden_sizes=self.task_reward_net_arch,
             activation=self.reward_activation,
         ).to(self.device)
-        self.residual_reward_net: MlpRewardNet | None = None
-        if self.reward_structure == "additive":
-            if self.constraint_obs_indices is None:
-                self.constraint_obs_indices = self._env_constraint_feature_indices(obs_dim)
-            # r_c on task-agnostic inputs, and r_theta = r_p + r_c (Eq. problem)
-            self.residual_reward_net = MlpRewardNet(
-                obs_dim,
-                act_dim,
-                obs_indices=self.constraint_obs_indices,
-                use_action=self.reward_inputs == "state_action",
-                hidden_sizes=self.reward_net_arch,
-                activation=self.reward_activation,
-            ).to(self.device)
-            self.reward_net = SumRewardNet(self.task_reward_net, self.residual_reward_net)
-        else:
-            # r_theta: the total reward of Eq. (j_irl), one net; r_c = r_theta - r_p
-            self.reward_net = MlpRewardNet(
-                obs_dim,
-                act_dim,
-                obs_indices=self.reward_obs_indices,
-                use_action=self.reward_inputs == "state_action",
-                hidden_sizes=self.reward_net_arch,
-                activation=self.reward_activation,
-            ).to(self.device)
+        additive = self.reward_structure == "additive"
+        if additive and self.constraint_obs_indices is None:
+            self.constraint_obs_indices = self._env_constraint_feature_indices(obs_dim)
+        # additive: r_c on task-agnostic inputs; residual: r_theta itself, one net
+        learned = MlpRewardNet(
+            obs_dim,
+            act_dim,
+            obs_indices=self.constraint_obs_indices if additive else self.reward_obs_indices,
+            use_action=self.reward_inputs == "state_action",
+            hidden_sizes=self.reward_net_arch,
+            activation=self.reward_activation,
+        ).to(self.device)
+        # r_theta, the total reward of Eq. (j_irl): r_p + r_c (Eq. problem), or the one net
+        # whose residual r_theta - r_p is r_c
+        self.residual_reward_net: MlpRewardNet | None = learned if additive else None
+        self.reward_net = SumRewardNet(self.task_reward_net, learned) if additive else learned
         # Q_p(s, a): the task critic (full state and action), with a target copy
         self.task_critic = self._make_task_critic()
         self.task_critic_target = self._make_task_critic()
