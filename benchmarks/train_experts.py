@@ -1,4 +1,4 @@
-"""Train the paper's rollout experts: SACLag on the ground-truth cost (the RCPO experts).
+r"""Train the paper's rollout experts: SACLag on the ground-truth cost (the RCPO experts).
 
 For each 2D env, trains SACLag (MLP (64, 64), the paper's size) on the demonstration
 scenario with the ground-truth per-step cost ``info["cost"]`` and a per-step cost limit,
@@ -18,6 +18,8 @@ WallFollow in every run we made (``docs/algorithms/sac_lag.md``).
 Usage::
 
     python benchmarks/train_experts.py --env TCL/WallFollow-v0 --steps 60000 --seeds 0 1 2
+    python benchmarks/train_experts.py --env TCL/TrayCarry-v0 --no-sac \
+        --saclag '{"lagrange_update": "pid", "pid_kp": 1.0, "pid_ki": 0.0001}'
 """
 
 from __future__ import annotations
@@ -46,6 +48,12 @@ def main() -> None:
     parser.add_argument("--cost-limit", type=float, default=0.01)
     parser.add_argument("--episodes", type=int, default=200)
     parser.add_argument("--no-sac", action="store_true", help="skip the unconstrained SAC")
+    parser.add_argument("--no-saclag", action="store_true", help="train only the unconstrained SAC")
+    parser.add_argument(
+        "--saclag",
+        default="{}",
+        help='more SACLag keyword arguments, JSON (e.g. \'{"lagrange_update": "pid"}\')',
+    )
     parser.add_argument("--ent-coef", default="auto", help='SAC temperature, e.g. "auto_0.1"')
     parser.add_argument("--lagrange-lr", type=float, default=1e-3, help="multiplier step size")
     parser.add_argument(
@@ -58,12 +66,17 @@ def main() -> None:
     parser.add_argument("--out", default="runs/experts")
     args = parser.parse_args()
     torch.set_num_threads(1)
+    saclag_kwargs = json.loads(args.saclag)
+    if not isinstance(saclag_kwargs, dict):
+        parser.error("--saclag must be a JSON object")
+    if args.no_sac and args.no_saclag:
+        parser.error("--no-sac and --no-saclag leave nothing to train")
 
     rows = []
     for env_id in args.env or tcl_gym.ENV_IDS_2D:
         name = env_id.split("/")[1]
         for seed in args.seeds:
-            algos: list[tuple[str, type]] = [("SACLag", SACLag)]
+            algos: list[tuple[str, type]] = [] if args.no_saclag else [("SACLag", SACLag)]
             if not args.no_sac:
                 algos.append(("SAC", SACLag if args.demo_ratio > 0 else SAC))
             for label, cls in algos:
@@ -71,7 +84,11 @@ def main() -> None:
                 if label == "SAC" and cls is SACLag:
                     kwargs = {"cost_limit": None}
                 elif cls is SACLag:
-                    kwargs = {"cost_limit": args.cost_limit, "lagrange_lr": args.lagrange_lr}
+                    kwargs = {
+                        "cost_limit": args.cost_limit,
+                        "lagrange_lr": args.lagrange_lr,
+                        **saclag_kwargs,
+                    }
                 if cls is SACLag and args.demo_ratio > 0:
                     kwargs["demonstrations"] = collect_demonstrations(
                         make_expert(gym.make(env_id)), env_id, n=32, seed=0
@@ -99,6 +116,7 @@ def main() -> None:
                     "train_steps": args.steps,
                     "cost_limit": args.cost_limit if label == "SACLag" else None,
                     "lagrange_lr": args.lagrange_lr if label == "SACLag" else None,
+                    "saclag_kwargs": saclag_kwargs if label == "SACLag" else None,
                     "demo_ratio": args.demo_ratio,
                     "ent_coef": args.ent_coef,
                     "train_seconds": seconds,

@@ -26,6 +26,8 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
+
 
 class Policy(Protocol):
     """Anything with SB3's ``predict`` (SB3 models, ``tcl_gym`` scripted policies)."""

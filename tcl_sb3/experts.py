@@ -20,6 +20,7 @@ import gymnasium as gym
 import numpy as np
 import torch as th
 
+import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
 from tcl_sb3.common.io import write_npz_atomic
 
 #: File of the shipped demonstrator's actor, in the demonstrations' folder.

@@ -58,6 +58,23 @@ def test_import_is_light() -> None:
     subprocess.run([sys.executable, "-c", code], check=True)
 
 
+def test_env_ids_work_without_importing_tcl_gym() -> None:
+    # Gymnasium 1.x loads no plugin entry points: a TCL/ id given to the library must
+    # work in a fresh interpreter that never imported tcl_gym itself.
+    code = (
+        "from tcl_sb3 import SACLag\n"
+        "from tcl_sb3.evaluation import decomposition_correlations\n"
+        "model = SACLag('MlpPolicy', 'TCL/WallFollow-v0', learning_starts=10)\n"
+        "assert model.env.observation_space.shape == (3,)\n"
+        "class ZeroCost:\n"
+        "    def cost(self, obs, actions):\n"
+        "        return [0.0] * len(obs)\n"
+        "decomposition_correlations(ZeroCost(), 'TCL/Wipe-v0', n_scenarios=1,"
+        " samples_per_scenario=2)\n"
+    )
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
 def test_toy_env_passes_checks() -> None:
     env = ActionThresholdEnv(action_dim=2, obs_dim=3)
     check_env(env, warn=True)

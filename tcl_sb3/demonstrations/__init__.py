@@ -22,6 +22,7 @@ from typing import Any, cast
 
 import gymnasium as gym
 
+import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
 from tcl_sb3.demonstrations.collect import CollectionRecord, collect_demonstrations
 from tcl_sb3.demonstrations.serialize import decode_info, encode_info, load, save
 from tcl_sb3.demonstrations.types import (
