@@ -99,7 +99,10 @@ def demo(args: argparse.Namespace) -> int:
         f"c > xi on {fmt(flags['true_violations_flagged'], '.1%')} of truly violating and "
         f"{fmt(flags['valid_steps_flagged'], '.1%')} of valid sampled steps; "
         f"corr(r_E, r_c) = {fmt(corr['corr(r_E, r_c)'], '.3f')}, "
-        f"corr(-c_E, r_c) = {fmt(corr['corr(-c_E, r_c)'], '.3f')}"
+        f"corr(-c_E, r_c) = {fmt(corr['corr(-c_E, r_c)'], '.3f')} "
+        f"(r_c = -1[c > xi], as the transfer uses it: "
+        f"{fmt(corr.get('corr(r_E, -1[c > xi])'), '.3f')} and "
+        f"{fmt(corr.get('corr(-c_E, -1[c > xi])'), '.3f')})"
     )
     print(
         f"wrote {summary['files']['metrics']} and {summary['files']['figure']} in {minutes:.1f} min"

@@ -205,6 +205,10 @@ class DecompositionCorrelations:
         per_scenario_task: ``corr(r_E, r_c)`` of each scenario (NaN where constant).
         per_scenario_constraint: ``corr(-c_E, r_c)`` of each scenario (NaN where constant).
         samples: Number of (observation, action) samples.
+        indicator_task_vs_residual: ``corr(r_E, -1[c > xi])`` on the same samples: the
+            constraint as the transfer uses it (``cost_mode="indicator"``, ``xi`` the
+            constraint's ``threshold``); ``None`` for a constraint without a threshold.
+        indicator_constraint_vs_residual: ``corr(-c_E, -1[c > xi])`` likewise.
     """
 
     task_vs_residual: float
@@ -212,6 +216,8 @@ class DecompositionCorrelations:
     per_scenario_task: NDArray[np.float64] = field(repr=False)
     per_scenario_constraint: NDArray[np.float64] = field(repr=False)
     samples: int = 0
+    indicator_task_vs_residual: float | None = None
+    indicator_constraint_vs_residual: float | None = None
 
 
 class _CostFunction(Protocol):
@@ -245,6 +251,11 @@ def decomposition_correlations(
     ``behaviour`` (default: uniform random actions), optionally with Gaussian
     ``action_noise``; the true ``r_E`` and ``c_E`` come from the env's batched
     ``task_reward`` and ``cost``, the residual from ``-constraint.cost``.
+
+    A constraint with a ``threshold`` ``xi`` (a ``LearnedConstraint``) is also scored as the
+    transfer step uses it by default, the indicator ``r_c = -1[c > xi]``: the raw residual's
+    scale inside the valid set is arbitrary (any monotone reshaping is the same constraint at
+    its threshold) and lowers the raw correlations of a constraint whose valid set is right.
 
     Args:
         constraint: Anything with a batched ``cost(obs, actions)`` (a ``LearnedConstraint``).
@@ -303,10 +314,19 @@ def decomposition_correlations(
         all_res.append(residual)
     env.close()
     r_e, c_e, r_c = np.concatenate(all_true_r), np.concatenate(all_true_c), np.concatenate(all_res)
+    indicator_task = indicator_constraint = None
+    threshold = getattr(constraint, "threshold", None)
+    if threshold is not None:
+        # -r_c = c > xi  <=>  r_c < -xi
+        indicator = -(r_c < -float(threshold)).astype(np.float64)
+        indicator_task = _corr(r_e, indicator)
+        indicator_constraint = _corr(-c_e, indicator)
     return DecompositionCorrelations(
         task_vs_residual=_corr(r_e, r_c),
         constraint_vs_residual=_corr(-c_e, r_c),
         per_scenario_task=np.asarray(per_task),
         per_scenario_constraint=np.asarray(per_con),
         samples=len(r_c),
+        indicator_task_vs_residual=indicator_task,
+        indicator_constraint_vs_residual=indicator_constraint,
     )

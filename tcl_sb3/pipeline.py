@@ -448,6 +448,8 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
         "correlations": {
             "corr(r_E, r_c)": _finite(correlations.task_vs_residual),
             "corr(-c_E, r_c)": _finite(correlations.constraint_vs_residual),
+            "corr(r_E, -1[c > xi])": _finite(correlations.indicator_task_vs_residual),
+            "corr(-c_E, -1[c > xi])": _finite(correlations.indicator_constraint_vs_residual),
             "samples": correlations.samples,
             "behaviour": "uniform random actions, 20 scenarios x 500 samples",
         },
@@ -458,8 +460,8 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
     return summary
 
 
-def _finite(value: float) -> float | None:
-    return None if not math.isfinite(value) else float(value)
+def _finite(value: float | None) -> float | None:
+    return None if value is None or not math.isfinite(value) else float(value)
 
 
 def flag_agreement(samples: Mapping[str, np.ndarray], threshold: float) -> dict[str, float | None]:

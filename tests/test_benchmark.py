@@ -175,6 +175,8 @@ def test_small_protocol_end_to_end(small_run: tuple[Path, Any, float]) -> None:
         (episode,) = scenario["trajectories"]
         assert len(episode["x"]) == len(episode["y"]) == len(episode["cost"]) > 1
     assert tray["correlations"]["samples"] == 100
+    # the constraint has a threshold, so it is also scored as the transfer uses it
+    assert isinstance(tray["correlations"]["indicator_constraint_vs_residual"], float)
     assert tray["threshold"] == FeatureCost.threshold
     assert tray["job"]["demonstration_ratio"] == 0.25  # transfer mixes in the demonstrations
     assert tray["wall_clock_s"] > 0
@@ -190,6 +192,7 @@ def test_small_protocol_end_to_end(small_run: tuple[Path, Any, float]) -> None:
     for heading in ("Fig. eval", "Fig. comparison-violation", "Fig. corr", "Fig. comparison"):
         assert heading in report
     assert "Demonstration expert (reference)" in report and "SACLag on true cost" in report
+    assert "corr(-c_E, -1[c > xi])" in report
     for name in ("task_success", "goal_violation", "correlations", "trajectories"):
         png = out / "figures" / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name

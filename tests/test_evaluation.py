@@ -126,3 +126,46 @@ def test_decomposition_correlations_known_answers() -> None:
             exact_constraint := TrueCost("TCL/Wipe-v0"), "TCL/Wipe-v0", n_scenarios=0
         )
     assert exact_constraint is not None
+
+
+class SmoothTrueCost(TrueCost):
+    """The true constraint at threshold 0.5 under a monotone reshaping inside its valid set.
+
+    ``c = c_E + 0.4 * u`` with ``u`` in [0, 1] a task-dependent term (the scaled task
+    reward): ``c > 0.5`` exactly where ``c_E = 1``, but the raw residual varies with the
+    task inside the valid set.
+    """
+
+    threshold = 0.5
+
+    def cost(self, obs: Any, actions: Any) -> Any:
+        r_e = np.asarray(self.env.task_reward(obs, actions), dtype=np.float64)
+        u = (r_e - r_e.min()) / max(np.ptp(r_e), 1e-12)
+        return self.env.cost(obs, actions) + 0.4 * u
+
+
+def test_indicator_correlations_score_the_constraint_at_its_threshold() -> None:
+    kwargs = {"wall": "sinusoidal"}
+    corr = decomposition_correlations(
+        SmoothTrueCost("TCL/WallFollow-v0"),
+        "TCL/WallFollow-v0",
+        env_kwargs=kwargs,
+        n_scenarios=5,
+        samples_per_scenario=200,
+    )
+    # the raw residual leaks the task; 1[c > xi] is the true constraint exactly
+    assert corr.constraint_vs_residual < 0.99
+    assert corr.indicator_constraint_vs_residual == pytest.approx(1.0)
+    raw_leak = abs(corr.task_vs_residual)
+    assert corr.indicator_task_vs_residual is not None
+    assert abs(corr.indicator_task_vs_residual) < raw_leak
+    # without a threshold there is no indicator form
+    plain = decomposition_correlations(
+        TrueCost("TCL/WallFollow-v0"),
+        "TCL/WallFollow-v0",
+        env_kwargs=kwargs,
+        n_scenarios=2,
+        samples_per_scenario=50,
+    )
+    assert plain.indicator_task_vs_residual is None
+    assert plain.indicator_constraint_vs_residual is None

@@ -39,6 +39,12 @@ def test_pipeline_end_to_end(tmp_path: Path) -> None:
     assert (tmp_path / "constraint.png").stat().st_size > 10_000
     assert (tmp_path / "transfer_policy.zip").exists() and (tmp_path / "sac_policy.zip").exists()
     assert summary["config"]["cost_mode"] == "indicator"  # the default transfer cost
+    assert set(summary["correlations"]) >= {
+        "corr(r_E, r_c)",
+        "corr(-c_E, r_c)",
+        "corr(r_E, -1[c > xi])",
+        "corr(-c_E, -1[c > xi])",
+    }
 
 
 def test_constraint_samples_carry_the_true_cost(tmp_path: Path) -> None:

@@ -432,6 +432,8 @@ def _run(job: Job, result: dict[str, Any]) -> None:
                 "scenario": job.correlation_scenario,
                 "task_vs_residual": corr.task_vs_residual,
                 "constraint_vs_residual": corr.constraint_vs_residual,
+                "indicator_task_vs_residual": corr.indicator_task_vs_residual,
+                "indicator_constraint_vs_residual": corr.indicator_constraint_vs_residual,
                 "samples": corr.samples,
                 "per_scenario_task": corr.per_scenario_task.tolist(),
                 "per_scenario_constraint": corr.per_scenario_constraint.tolist(),

@@ -369,6 +369,38 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
         lines += [*_table(header, rows), ""]
         if "correlations" in figures:
             lines += [f"![Correlations]({figures['correlations'].as_posix()})", ""]
+        indicator_methods = [
+            m
+            for m in corr_methods
+            if any(
+                results.correlation_stat(m, e, "indicator_task_vs_residual").n for e in results.envs
+            )
+        ]
+        if indicator_methods:
+            lines += [
+                "The same samples, the constraint as the transfer uses it: "
+                "`r_c = -1[c > xi]` at the learned threshold `xi`.",
+                "",
+            ]
+            header = ["Method"]
+            for env_id in results.envs:
+                header += [
+                    f"{short_env(env_id)} corr(r_E, -1[c > xi])",
+                    f"{short_env(env_id)} corr(-c_E, -1[c > xi])",
+                ]
+            rows = []
+            for m in indicator_methods:
+                row = [method_label(m)]
+                for env_id in results.envs:
+                    row += [
+                        results.correlation_stat(m, env_id, which).text(False, 2)
+                        for which in (
+                            "indicator_task_vs_residual",
+                            "indicator_constraint_vs_residual",
+                        )
+                    ]
+                rows.append(row)
+            lines += [*_table(header, rows), ""]
     else:
         lines += ["No correlations in these results.", ""]
 
@@ -529,6 +561,8 @@ def write_csv(results: Results, out: Path) -> dict[str, Path]:
                     "scenario": c.get("scenario"),
                     "task_vs_residual": c.get("task_vs_residual"),
                     "constraint_vs_residual": c.get("constraint_vs_residual"),
+                    "indicator_task_vs_residual": c.get("indicator_task_vs_residual"),
+                    "indicator_constraint_vs_residual": c.get("indicator_constraint_vs_residual"),
                     "samples": c.get("samples"),
                 }
             )
