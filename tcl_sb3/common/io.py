@@ -15,12 +15,15 @@ from typing import IO, Any
 import numpy as np
 
 
-def _write_atomic(path: Path, write: Callable[[IO[Any]], object], *, binary: bool) -> Path:
+def _write_atomic(
+    path: str | os.PathLike[str], write: Callable[[IO[Any]], object], *, binary: bool
+) -> Path:
     """Call ``write(file)`` on a temporary file beside ``path``, then ``os.replace`` it.
 
     The file is flushed and fsynced before the rename, made world-readable (``mkstemp``'s
     0600 would hide results from the rest of a team), and removed if anything fails.
     """
+    path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
     try:
@@ -36,11 +39,11 @@ def _write_atomic(path: Path, write: Callable[[IO[Any]], object], *, binary: boo
     return path
 
 
-def write_json_atomic(path: Path, data: Any) -> Path:
+def write_json_atomic(path: str | os.PathLike[str], data: Any) -> Path:
     """Write JSON to ``path`` through a temporary file in the same folder and ``os.replace``.
 
     Args:
-        path: The destination.
+        path: The destination (``str`` or path).
         data: JSON-ready data.
 
     Returns:
@@ -51,11 +54,11 @@ def write_json_atomic(path: Path, data: Any) -> Path:
     )
 
 
-def write_npz_atomic(path: Path, arrays: dict[str, np.ndarray]) -> Path:
+def write_npz_atomic(path: str | os.PathLike[str], arrays: dict[str, np.ndarray]) -> Path:
     """Write an ``.npz`` archive of plain arrays atomically (``np.savez``, then ``os.replace``).
 
     Args:
-        path: The destination (the name is used as given).
+        path: The destination (``str`` or path; the name is used as given).
         arrays: Name -> array.
 
     Returns:
