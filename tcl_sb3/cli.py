@@ -65,6 +65,7 @@ def demo(args: argparse.Namespace) -> int:
         seed=args.seed,
         demonstration_ratio=args.demo_ratio,
         cost_mode=args.cost_mode,
+        mirror_demonstrations=args.mirror_demonstrations,
         workers=args.workers,
         out=Path(args.out),
         progress=not args.no_progress,
@@ -218,6 +219,12 @@ def build_parser() -> argparse.ArgumentParser:
         default="indicator",
         help="how the transfer constrains the learned cost: 'indicator' (1[c > xi]) or 'raw' "
         "(c - xi)",
+    )
+    p.add_argument(
+        "--mirror-demonstrations",
+        action="store_true",
+        help="add the mirror images of the demonstrations (TrayCarry: left-right), so that "
+        "the constraint sees both directions",
     )
     p.add_argument("--workers", type=int, default=2, help="processes for the two trainings")
     p.add_argument("--out", default="runs/demo", help="output folder")

@@ -82,6 +82,9 @@ class PipelineConfig:
         net_arch: Hidden layers of every network (the paper's (64, 64)).
         workers: Processes for the two independent trainings of steps 2-3 (1: in turn).
         tcl_kwargs: More :class:`~tcl_sb3.tcl.TCL` arguments (e.g. ``learning_starts``).
+        mirror_demonstrations: Add the mirror images of the demonstrations (the env's
+            mirror symmetry, e.g. TrayCarry's left-right one) to ``D_E`` of TCL and to the
+            demonstrations mixed into the transfer and reference learners.
         out: Output folder.
         progress: Show progress bars.
     """
@@ -98,6 +101,7 @@ class PipelineConfig:
     net_arch: tuple[int, ...] = (64, 64)
     workers: int = 2
     tcl_kwargs: dict[str, Any] = field(default_factory=dict)
+    mirror_demonstrations: bool = False
     out: Path = field(default_factory=lambda: Path("runs/demo"))
     progress: bool = True
 
@@ -129,6 +133,12 @@ class PipelineConfig:
             raise ValueError(
                 f"demonstration_ratio must be in [0, 1), got {self.demonstration_ratio}."
             )
+        if self.mirror_demonstrations and env_class(self.env_id).mirror_observation_signs is None:
+            raise ValueError(
+                f"{self.env_id} declares no mirror symmetry, so its demonstrations cannot be "
+                "mirrored; drop mirror_demonstrations (--mirror-demonstrations), or use an "
+                "env that has one (TCL/TrayCarry-v0)."
+            )
 
     @property
     def env_kwargs(self) -> dict[str, Any]:
@@ -158,7 +168,7 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
     """
     import torch
 
-    from tcl_sb3.demonstrations import load_demonstrations
+    from tcl_sb3.demonstrations import load_demonstrations, mirror_demonstrations
     from tcl_sb3.evaluation import evaluate
     from tcl_sb3.sac_lag import SACLag
     from tcl_sb3.transfer import transfer, with_transfer_multiplier
@@ -170,7 +180,10 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
         "device": "cpu",
     }
     ratio = float(job["demonstration_ratio"])
-    demos = load_demonstrations(env_id) if ratio > 0 else None
+    demos: Any = load_demonstrations(env_id) if ratio > 0 else None
+    if demos is not None and job.get("mirror_demonstrations", False):
+        # in the env they were recorded in (the demonstration scenario)
+        demos = mirror_demonstrations(demos, gym.make(env_id))
     start = time.perf_counter()
     if job["kind"] == "transfer":
         model = transfer(
@@ -339,13 +352,17 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
     # 1. Constraint learning from the shipped demonstrations (demonstration scenario)
     logger.info("TCL: %d steps on %s (shipped demonstrations)", config.tcl_steps, config.env_id)
     start = time.perf_counter()
+    tcl_kwargs: dict[str, Any] = {
+        "mirror_demonstrations": config.mirror_demonstrations,
+        **config.tcl_kwargs,
+    }
     tcl = TCL(
         "MlpPolicy",
         config.env_id,
         seed=config.seed,
         device="cpu",
         policy_kwargs={"net_arch": list(config.net_arch)},
-        **config.tcl_kwargs,
+        **tcl_kwargs,
     )
     tcl.learn(config.tcl_steps, progress_bar=config.progress)
     timings["tcl"] = time.perf_counter() - start
@@ -362,6 +379,7 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
         "episodes": config.episodes,
         "eval_seed": config.eval_seed,
         "demonstration_ratio": config.demonstration_ratio,
+        "mirror_demonstrations": config.mirror_demonstrations,
         "net_arch": list(config.net_arch),
         "out": str(out),
     }

@@ -77,3 +77,29 @@ def test_cli_demo_rejects_bad_options(tmp_path: Path, capsys: pytest.CaptureFixt
     assert main(["demo", "--demo-ratio", "1.5", "--out", str(tmp_path)]) == 2
     assert main(["demo", "--cost-mode", "soft", "--out", str(tmp_path)]) == 2
     assert "cost_mode must be one of" in capsys.readouterr().err
+    assert main(["demo", "--mirror-demonstrations", "--out", str(tmp_path)]) == 2
+    assert "declares no mirror symmetry" in capsys.readouterr().err
+
+
+def test_mirrored_demonstrations_reach_the_transfer_learners(tmp_path: Path) -> None:
+    from tcl_sb3.pipeline import _train_and_evaluate
+
+    job = {
+        "kind": "sac",
+        "env_id": "TCL/TrayCarry-v0",
+        "env_kwargs": {"object": "T", "start_goal": "random"},
+        "seed": 0,
+        "steps": 5,
+        "episodes": 1,
+        "eval_seed": 10_000,
+        "demonstration_ratio": 0.25,
+        "net_arch": [8],
+        "out": str(tmp_path),
+    }
+    from tcl_sb3.sac_lag import SACLag
+
+    # (both save to the same path: load each before the next run)
+    plain = SACLag.load(_train_and_evaluate(job)["model"])
+    mirrored = SACLag.load(_train_and_evaluate({**job, "mirror_demonstrations": True})["model"])
+    assert plain._demo_obs is not None and mirrored._demo_obs is not None
+    assert len(mirrored._demo_obs) == 2 * len(plain._demo_obs) == 2 * 3200

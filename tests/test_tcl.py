@@ -88,6 +88,36 @@ def test_learn_on_every_2d_env_with_shipped_demonstrations(env_id: str, tmp_path
     assert np.all(constraint.cost(demos.next_obs, demos.acts) <= constraint.threshold + 1e-5)
 
 
+def test_mirror_demonstrations_adds_the_images_to_d_e() -> None:
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    from tcl_sb3.demonstrations import mirror_demonstrations
+
+    demos = load_demonstrations("TCL/TrayCarry-v0")[:2]
+    env = gym.make("TCL/TrayCarry-v0")
+    flat = flatten_trajectories(demos)
+    both = mirror_demonstrations(demos, env)
+    n = len(flat.obs)
+    assert len(both.obs) == 2 * n
+    images, image_acts = env.unwrapped.mirror(flat.next_obs, flat.acts)  # type: ignore[attr-defined]
+    np.testing.assert_allclose(both.next_obs[n:], images, rtol=0, atol=0)
+    np.testing.assert_allclose(both.acts[n:], image_acts)
+    assert both.next_obs[n:, 1].min() < -0.1  # leftward speeds: the rightward carries mirrored
+    vec = mirror_demonstrations(demos, DummyVecEnv([lambda: gym.make("TCL/TrayCarry-v0")]))
+    np.testing.assert_array_equal(vec.next_obs, both.next_obs)
+
+    model = TCL(
+        "MlpPolicy", "TCL/TrayCarry-v0", demonstrations=demos, mirror_demonstrations=True, **TINY
+    )
+    assert model._demo_next_obs is not None and len(model._demo_next_obs) == 2 * n
+    np.testing.assert_allclose(model._demo_next_obs, both.next_obs)
+    model.learn(60)
+    with pytest.raises(ValueError, match="declares no mirror symmetry"):
+        TCL("MlpPolicy", "TCL/WallFollow-v0", mirror_demonstrations=True, **TINY)
+    with pytest.raises(ValueError, match="not its own mirror image"):
+        mirror_demonstrations(demos, gym.make("TCL/TrayCarry-v0", object="L"))
+
+
 def test_explicit_demonstrations_and_env_objects(tmp_path: Path) -> None:
     demos = load_demonstrations("TCL/Wipe-v0")[:4]
     env = gym.make("TCL/Wipe-v0")

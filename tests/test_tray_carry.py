@@ -282,3 +282,56 @@ def test_render_marks_violation() -> None:
     assert not (calm[0] == orange).all(axis=-1).any()
     assert (hot[0] == orange).all(axis=-1).all()
     env.close()
+
+
+def _carry(obj: str, start: float, goal: float, actions: Any = None) -> tuple[Any, ...]:
+    """One episode from a fixed start and goal: the bar expert's, or replaying ``actions``."""
+    env = gym.make("TCL/TrayCarry-v0", object=obj)
+    unwrapped: Any = env.unwrapped
+
+    def draw() -> None:
+        unwrapped.start_x, unwrapped.goal_x = start, goal
+
+    unwrapped._draw_start_goal = draw
+    obs, _ = env.reset(seed=0)
+    expert = TrayCarryExpert(unwrapped)
+    observations, acts, costs, rewards = [obs], [], [], []
+    for t in range(60):
+        act = actions[t] if actions is not None else expert.predict(obs, deterministic=True)[0]
+        obs, reward, _, _, info = env.step(act)
+        observations.append(obs)
+        acts.append(np.asarray(act, dtype=np.float32))
+        costs.append(info["cost"])
+        rewards.append(reward)
+    return np.array(observations), np.array(acts), np.array(costs), np.array(rewards)
+
+
+@pytest.mark.parametrize("obj", ["bar", "T"])
+def test_mirror_is_a_symmetry_of_the_dynamics(obj: str) -> None:
+    obs, acts, costs, rewards = _carry(obj, -0.5, 0.5)
+    env: Any = gym.make("TCL/TrayCarry-v0", object=obj).unwrapped
+    mirrored_obs, mirrored_acts = env.mirror(obs[1:], acts)
+    replay_obs, _, replay_costs, replay_rewards = _carry(obj, 0.5, -0.5, mirrored_acts)
+    diff = np.abs(replay_obs[1:] - mirrored_obs)
+    # to the contact solver's noise (a wrong sign would be off by the ~12 deg tilts, 0.4 in
+    # sin, and the ~0.5 m/s speeds); angular velocities chatter in the contact, not checked
+    assert diff[:, [0, 7, 14]].max() < 2e-3  # positions (m)
+    assert diff[:, [3, 4, 5, 6, 10, 11, 12, 13]].max() < 2e-2  # sin / cos of the angles
+    assert diff[:, [1, 8]].max() < 5e-2  # velocities (m/s)
+    np.testing.assert_array_equal(replay_costs, costs)
+    np.testing.assert_allclose(replay_rewards, rewards, atol=1e-3)
+    # the image of the image is the original
+    back_obs, back_acts = env.mirror(mirrored_obs, mirrored_acts)
+    np.testing.assert_allclose(back_obs, obs[1:])
+    np.testing.assert_allclose(back_acts, acts)
+
+
+def test_mirror_needs_a_symmetric_object() -> None:
+    assert OBJECTS["bar"].is_mirror_symmetric and OBJECTS["T"].is_mirror_symmetric
+    assert not OBJECTS["L"].is_mirror_symmetric
+    env: Any = gym.make("TCL/TrayCarry-v0", object="L").unwrapped
+    with pytest.raises(ValueError, match="not its own mirror image"):
+        env.mirror(np.zeros((1, 15)), np.zeros((1, 2)))
+    wall: Any = gym.make("TCL/WallFollow-v0").unwrapped
+    with pytest.raises(ValueError, match="declares no mirror symmetry"):
+        wall.mirror(np.zeros((1, 3)), np.zeros((1, 2)))

@@ -96,6 +96,16 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     #: inputs when not told otherwise. ``()``: every index not in ``task_feature_indices``.
     constraint_feature_indices: ClassVar[tuple[int, ...]] = ()
 
+    #: A mirror symmetry of the env, as signs per observation and per action component:
+    #: ``(s, a) -> (signs_obs * s, signs_act * a)`` maps every episode of the env onto an
+    #: episode of the mirrored task with the same rewards and costs (e.g. left-right on
+    #: TrayCarry: a rightward carry becomes a leftward one). ``None``: the env has none.
+    #: :meth:`mirror` applies it; TCL's ``mirror_demonstrations`` adds the mirror images
+    #: of the demonstrations to ``D_E``.
+    mirror_observation_signs: ClassVar[tuple[float, ...] | None] = None
+    #: The action signs of the mirror symmetry (see :attr:`mirror_observation_signs`).
+    mirror_action_signs: ClassVar[tuple[float, ...] | None] = None
+
     #: Goal tolerance ``tol`` of the reward ``r_E`` and of ``goal_reached``.
     goal_tolerance: float = 0.01
 
@@ -171,6 +181,32 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         """
         o = check_batch(type(self).__name__, "obs", obs, self.observation_space.shape[0])
         return o[..., list(self.task_feature_indices)]
+
+    def mirror(self, obs: Any, action: Any) -> tuple[FloatArray, FloatArray]:
+        """The mirror images of (observation, action) pairs, batched.
+
+        Args:
+            obs: Observations, shape ``(..., obs_dim)``.
+            action: Actions, shape ``(..., act_dim)``.
+
+        Returns:
+            The mirrored observations and actions (same shapes).
+
+        Raises:
+            ValueError: If the env declares no mirror symmetry.
+        """
+        cls = type(self)
+        if cls.mirror_observation_signs is None or cls.mirror_action_signs is None:
+            raise ValueError(
+                f"{cls.__name__} declares no mirror symmetry (mirror_observation_signs and "
+                "mirror_action_signs are None); mirror only the demonstrations of an env "
+                "that has one, e.g. TCL/TrayCarry-v0."
+            )
+        o = check_batch(cls.__name__, "obs", obs, self.observation_space.shape[0])
+        a = check_batch(cls.__name__, "action", action, self.action_space.shape[0])
+        obs_signs = np.asarray(cls.mirror_observation_signs, dtype=np.float64)
+        act_signs = np.asarray(cls.mirror_action_signs, dtype=np.float64)
+        return o * obs_signs, a * act_signs
 
     @abc.abstractmethod
     def goal_distance(self, obs: Any) -> FloatArray:

@@ -143,6 +143,21 @@ class ObjectShape:
             cy += float(np.sum((y + np.roll(y, -1)) * w)) / 6.0
         return cx / total, cy / total
 
+    @property
+    def is_mirror_symmetric(self) -> bool:
+        """Whether the object equals its mirror image about its frame's ``x = 0``.
+
+        Then TrayCarry is left-right symmetric (:meth:`TrayCarryEnv.mirror` applies); the
+        bar and the T are, the L is not.
+        """
+
+        def key(points: Any) -> tuple[tuple[float, float], ...]:
+            return tuple(sorted((round(x, 9) + 0.0, round(y, 9) + 0.0) for x, y in points))
+
+        parts = sorted(key(p) for p in self.parts)
+        mirrored = sorted(key((-x, y) for x, y in p) for p in self.parts)
+        return parts == mirrored
+
     def tipping_angles_deg(self) -> tuple[float, float]:
         """Static tipping angles (deg) of the upright object on a flat, level support.
 
@@ -504,6 +519,13 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
     #: The constraint's inputs: velocities and angles of the tray and the object, no
     #: position (``x_tray``, ``x_obj`` and ``x_goal`` locate the task).
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (1, 2, 3, 4, 5, 6, 8, 9, 10, 11, 12, 13)
+    #: Left-right mirror (``x -> -x``, angles ``theta -> -theta``): positions, velocities,
+    #: angular velocities, ``sin`` terms and both actions change sign, ``cos`` terms do not.
+    #: Exact for a mirror-symmetric object (see :meth:`mirror`).
+    mirror_observation_signs: ClassVar[tuple[float, ...] | None] = (
+        -1, -1, -1, -1, 1, -1, 1, -1, -1, -1, -1, 1, -1, 1, -1,
+    )  # fmt: skip
+    mirror_action_signs: ClassVar[tuple[float, ...] | None] = (-1, -1)
 
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},
@@ -647,6 +669,32 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
         self._space: pymunk.Space | None = None
         self._tray: pymunk.Body
         self._object: pymunk.Body
+
+    def mirror(self, obs: Any, action: Any) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Left-right mirror images of (observation, action) pairs, batched.
+
+        A rightward carry from ``x_s`` to ``x_g`` becomes the leftward carry from ``-x_s``
+        to ``-x_g`` (a task of ``start_goal="random"``) with the same rewards and costs;
+        exact only when the carried object is its own mirror image.
+
+        Args:
+            obs: Observations, shape ``(..., 15)``.
+            action: Actions, shape ``(..., 2)``.
+
+        Returns:
+            The mirrored observations and actions.
+
+        Raises:
+            ValueError: If the object is not mirror-symmetric (e.g. the L): its mirror
+                image would be a different object.
+        """
+        if not self.object_shape.is_mirror_symmetric:
+            raise ValueError(
+                f"TrayCarryEnv: the object {self.object_shape.name!r} is not its own mirror "
+                "image, so the mirrored episodes would carry another object; mirror "
+                "demonstrations recorded with a symmetric object (the bar or the T)."
+            )
+        return super().mirror(obs, action)
 
     # ------------------------------------------------------------------ scene
     def _reset_scene(self, options: dict[str, Any] | None) -> None:

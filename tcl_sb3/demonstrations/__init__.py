@@ -15,12 +15,13 @@ from __future__ import annotations
 
 import json
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from importlib import resources
 from pathlib import Path
 from typing import Any, cast
 
 import gymnasium as gym
+import numpy as np
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
 from tcl_sb3.demonstrations.collect import CollectionRecord, collect_demonstrations
@@ -123,6 +124,63 @@ def as_transitions(demos: Demonstrations, env: gym.Env[Any, Any] | None = None) 
     return transitions
 
 
+def mirror_demonstrations(demos: Demonstrations, env: Any) -> TransitionsLike:
+    """The demonstrations and their mirror images under the env's mirror symmetry.
+
+    Each transition ``(s, a, s')`` gains its image ``(M s, M_a a, M s')`` (the env's
+    ``mirror``, e.g. TrayCarry's left-right mirror: a rightward carry becomes a leftward
+    one), a demonstration of the mirrored task with the same rewards and costs. Infos are
+    copied unchanged (per-step scalars such as ``cost`` are mirror-invariant).
+
+    Args:
+        demos: Demonstrations (anything :func:`as_transitions` reads).
+        env: The env they were recorded in (its unwrapped ``mirror`` is used), or a
+            ``VecEnv`` of it (its first env's).
+
+    Returns:
+        Transitions: the originals, then their images.
+
+    Raises:
+        ValueError: If the env has no mirror symmetry (or, on TrayCarry, the object has
+            none), or the demonstrations' shapes do not match the env.
+    """
+    transitions = as_transitions(demos)
+    mirror: Callable[[Any, Any], Any] | None
+    if hasattr(env, "env_method"):  # a VecEnv: ask its first env
+        name = env.get_attr("unwrapped", indices=[0])[0].__class__.__name__
+
+        def mirror(obs: Any, action: Any) -> Any:
+            return env.env_method("mirror", obs, action, indices=[0])[0]
+
+        if not env.has_attr("mirror"):
+            mirror = None
+    else:
+        name = type(env.unwrapped).__name__
+        mirror = getattr(env.unwrapped, "mirror", None)
+    if mirror is None:
+        raise ValueError(
+            f"{name} has no mirror(obs, action); only tcl_gym envs that declare a mirror "
+            "symmetry (e.g. TCL/TrayCarry-v0) can mirror demonstrations."
+        )
+    shape = env.observation_space.shape
+    if np.shape(transitions.obs)[1:] != shape:
+        raise ValueError(
+            f"Demonstration observations have shape {np.shape(transitions.obs)[1:]}, but the "
+            f"environment's observations have shape {shape}."
+        )
+    obs, acts = mirror(transitions.obs, transitions.acts)
+    next_obs, _ = mirror(transitions.next_obs, transitions.acts)
+    dtype = np.asarray(transitions.obs).dtype
+    mirrored: TransitionsLike = Transitions(
+        obs=np.concatenate([transitions.obs, obs.astype(dtype)]),
+        acts=np.concatenate([transitions.acts, acts.astype(np.asarray(transitions.acts).dtype)]),
+        infos=np.concatenate([transitions.infos, transitions.infos]),
+        next_obs=np.concatenate([transitions.next_obs, next_obs.astype(dtype)]),
+        dones=np.concatenate([transitions.dones, transitions.dones]),
+    )
+    return mirrored
+
+
 __all__ = [
     "HAVE_IMITATION",
     "CollectionRecord",
@@ -141,6 +199,7 @@ __all__ = [
     "load",
     "load_demonstrations",
     "make_trajectory",
+    "mirror_demonstrations",
     "save",
     "shipped_directory",
     "shipped_env_ids",

@@ -45,6 +45,7 @@ from tcl_sb3.demonstrations import (
     Demonstrations,
     TransitionsLike,
     load_demonstrations,
+    mirror_demonstrations,
     shipped_env_ids,
 )
 from tcl_sb3.sac_lag import CostReplayBuffer, CostReplayBufferSamples, MlpPolicy, SACLagPolicy
@@ -88,6 +89,13 @@ class TCL(SACLag):
         demonstrations: ``D_E``: a directory in imitation's format, a list of imitation
             ``Trajectory`` objects, or ``Transitions``. ``None``: the demonstrations
             shipped for the env's id (``tcl_sb3.demonstrations.load_demonstrations``).
+        mirror_demonstrations: Add the mirror image of every demonstration to ``D_E``
+            under the env's mirror symmetry
+            (:func:`tcl_sb3.demonstrations.mirror_demonstrations`; TrayCarry's left-right
+            mirror). Demonstrations of one direction teach a constraint only about that
+            direction (on TrayCarry the learned cost flagged 31% of the mirrored
+            demonstration steps); their images are demonstrations of the mirrored tasks,
+            so the constraint sees both. ``False``: ``D_E`` as given.
         task_feature_indices: The observation indices of the task features that span
             ``R_p``; ``None``: the env's ``task_feature_indices``.
         task_feature_transform: ``"none"``: ``r_p`` reads the task features as they are;
@@ -206,6 +214,7 @@ class TCL(SACLag):
         env: GymEnv | str,
         demonstrations: Demonstrations | None = None,
         *,
+        mirror_demonstrations: bool = False,
         task_feature_indices: Sequence[int] | None = None,
         task_feature_transform: FeatureTransform | None = None,
         task_reward_net_arch: Sequence[int] = (64, 64),
@@ -348,6 +357,7 @@ class TCL(SACLag):
             _init_setup_model=False,
         )
         self.demonstrations = demonstrations
+        self.mirror_demonstrations = bool(mirror_demonstrations)
         self.task_feature_indices = (
             None if task_feature_indices is None else [int(i) for i in task_feature_indices]
         )
@@ -476,6 +486,9 @@ class TCL(SACLag):
         """``D_E``: the given demonstrations, or the ones shipped for the env id."""
         if self.demonstrations is not None or self._demo_next_obs is None:
             self.demonstrations = self._resolve_demonstrations()
+            if self.mirror_demonstrations:
+                assert self.env is not None, "TCL needs its env to mirror the demonstrations"
+                self.demonstrations = mirror_demonstrations(self.demonstrations, self.env)
         super()._setup_demonstrations()
 
     def label_demonstrations(
