@@ -468,6 +468,16 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
     {demonstration-like, random} start-goal conditions: ``"bar-random"``, ``"T-demo"``,
     ``"T-random"``, ``"L-demo"``, ``"L-random"``.
 
+    ## Symmetry
+
+    With a mirror-symmetric object (the bar, the T) the env is left-right symmetric:
+    :meth:`mirror` maps (observation, action) pairs to their images (``x -> -x``, angles
+    ``theta -> -theta``; signs in ``mirror_observation_signs`` and
+    ``mirror_action_signs``), which replay as the mirrored episode with the same rewards and
+    costs (to the contact solver's noise: positions within 2 mm, angle terms within 0.02).
+    TCL's ``mirror_demonstrations`` uses it to show a constraint learned from rightward
+    carries the leftward ones of ``start_goal="random"``.
+
     ## Measured
 
     Scripted policies of :mod:`tcl_gym.experts.tray_carry` over seeds 0..199 per scenario
