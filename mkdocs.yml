@@ -26,6 +26,7 @@ nav:
   - Benchmark: benchmark.md
   - Results: results.md
   - API:
+      - Demonstrations: api/demonstrations.md
       - Evaluation: api/evaluation.md
 plugins:
   - search

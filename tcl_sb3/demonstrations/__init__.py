@@ -9,6 +9,8 @@
   and :func:`demonstration_record` for how they were made.
 * :func:`as_transitions`: the one normaliser algorithms use (a path, trajectories or
   transitions in, checked :data:`Transitions` out).
+* :func:`mirror_demonstrations`: the demonstrations plus their mirror images under the
+  env's mirror symmetry (TrayCarry's left-right one).
 """
 
 from __future__ import annotations
