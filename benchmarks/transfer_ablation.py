@@ -8,6 +8,9 @@ fixed and only the transfer changes::
         --steps 20000 --seed 0 --out benchmarks/results/transfer_raw_seed0.json
     python benchmarks/transfer_ablation.py runs/demo/constraint.npz --steps 60000 \
         --saclag '{"lagrange_update": "pid", "pid_kp": 1.0, "pid_ki": 1e-4}' --out ...
+    python benchmarks/transfer_ablation.py runs/tray_T_s0/constraint.npz \
+        --env TCL/TrayCarry-v0 --env-kwargs '{"object": "T", "start_goal": "random"}' \
+        --mirror-demonstrations --steps 60000 --seed 0 --out ...
 
 SACLag as in ``tcl demo``: MLP (64, 64), the demonstrations of the env relabelled in 25%
 of each minibatch, one thread; 100 evaluation episodes, reset seeds 10000-10099, with the
@@ -20,11 +23,13 @@ import argparse
 import json
 import time
 from pathlib import Path
+from typing import Any
 
+import gymnasium as gym
 import torch
 
 from tcl_sb3.common.io import write_json_atomic
-from tcl_sb3.demonstrations import load, load_demonstrations
+from tcl_sb3.demonstrations import load, load_demonstrations, mirror_demonstrations
 from tcl_sb3.evaluation import evaluate
 from tcl_sb3.transfer import transfer
 
@@ -38,6 +43,11 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=20_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--demos", default=None, help="demonstration folder (default: shipped)")
+    parser.add_argument(
+        "--mirror-demonstrations",
+        action="store_true",
+        help="mix the demonstrations and their mirror images (the env's symmetry) into SACLag",
+    )
     parser.add_argument("--demo-ratio", type=float, default=0.25)
     parser.add_argument("--saclag", default="{}", help="more SACLag keyword arguments, JSON")
     parser.add_argument("--episodes", type=int, default=100)
@@ -46,7 +56,9 @@ def main() -> None:
 
     torch.set_num_threads(1)
     env_kwargs = json.loads(args.env_kwargs)
-    demos = load(args.demos) if args.demos else load_demonstrations(args.env)
+    demos: Any = load(args.demos) if args.demos else load_demonstrations(args.env)
+    if args.mirror_demonstrations:
+        demos = mirror_demonstrations(demos, gym.make(args.env))
     start = time.perf_counter()
     model = transfer(
         args.constraint,
