@@ -34,8 +34,15 @@ def main() -> None:
     parser.add_argument(
         "--saclag", default="{}", help="more SACLag keyword arguments, JSON (e.g. the multiplier)"
     )
+    parser.add_argument(
+        "--mirror-demonstrations",
+        action="store_true",
+        help="mix the demonstrations and their mirror images in (as tcl demo's option)",
+    )
     args = parser.parse_args()
-    config = PipelineConfig(env_id=args.env, scenario=args.scenario)
+    config = PipelineConfig(
+        env_id=args.env, scenario=args.scenario, mirror_demonstrations=args.mirror_demonstrations
+    )
     config.validate()
     jobs = [
         {
@@ -47,6 +54,7 @@ def main() -> None:
             "episodes": args.episodes,
             "eval_seed": config.eval_seed,
             "demonstration_ratio": config.demonstration_ratio,
+            "mirror_demonstrations": config.mirror_demonstrations,
             "net_arch": list(config.net_arch),
             "out": f"{args.out}/seed{seed}",
             "saclag_kwargs": json.loads(args.saclag),
