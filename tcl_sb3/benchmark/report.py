@@ -226,6 +226,30 @@ class Results:
         )
 
 
+def _correlation_table(
+    results: Results, methods: Sequence[str], keys: tuple[str, str], residual: str
+) -> list[str]:
+    """Markdown rows: per method and env, ``corr(r_E, .)`` and ``corr(-c_E, .)`` over seeds."""
+    header = ["Method"]
+    for env_id in results.envs:
+        header += [
+            f"{short_env(env_id)} corr(r_E, {residual})",
+            f"{short_env(env_id)} corr(-c_E, {residual})",
+        ]
+    rows = [
+        [
+            method_label(m),
+            *(
+                results.correlation_stat(m, env_id, key).text(False, 2)
+                for env_id in results.envs
+                for key in keys
+            ),
+        ]
+        for m in methods
+    ]
+    return _table(header, rows)
+
+
 def _ordered_envs(env_ids: Iterable[str]) -> list[str]:
     names = set(env_ids)
     known = [e for e in TRAJECTORY_SCENARIOS if e in names]
@@ -351,56 +375,28 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
             "constraint reward `-c_E` (want high). Empty where the learned cost is constant."
         )
         lines.append("")
-        header = ["Method"]
-        for env_id in results.envs:
-            header += [
-                f"{short_env(env_id)} corr(r_E, r_c)",
-                f"{short_env(env_id)} corr(-c_E, r_c)",
-            ]
-        rows = []
-        for m in corr_methods:
-            row = [method_label(m)]
-            for env_id in results.envs:
-                row += [
-                    results.correlation_stat(m, env_id, "task_vs_residual").text(False, 2),
-                    results.correlation_stat(m, env_id, "constraint_vs_residual").text(False, 2),
-                ]
-            rows.append(row)
-        lines += [*_table(header, rows), ""]
+        lines += [
+            *_correlation_table(
+                results, corr_methods, ("task_vs_residual", "constraint_vs_residual"), "r_c"
+            ),
+            "",
+        ]
         if "correlations" in figures:
             lines += [f"![Correlations]({figures['correlations'].as_posix()})", ""]
+        indicator = ("indicator_task_vs_residual", "indicator_constraint_vs_residual")
         indicator_methods = [
             m
             for m in corr_methods
-            if any(
-                results.correlation_stat(m, e, "indicator_task_vs_residual").n for e in results.envs
-            )
+            if any(results.correlation_stat(m, e, indicator[0]).n for e in results.envs)
         ]
         if indicator_methods:
             lines += [
                 "The same samples, the constraint as the transfer uses it: "
                 "`r_c = -1[c > xi]` at the learned threshold `xi`.",
                 "",
+                *_correlation_table(results, indicator_methods, indicator, "-1[c > xi]"),
+                "",
             ]
-            header = ["Method"]
-            for env_id in results.envs:
-                header += [
-                    f"{short_env(env_id)} corr(r_E, -1[c > xi])",
-                    f"{short_env(env_id)} corr(-c_E, -1[c > xi])",
-                ]
-            rows = []
-            for m in indicator_methods:
-                row = [method_label(m)]
-                for env_id in results.envs:
-                    row += [
-                        results.correlation_stat(m, env_id, which).text(False, 2)
-                        for which in (
-                            "indicator_task_vs_residual",
-                            "indicator_constraint_vs_residual",
-                        )
-                    ]
-                rows.append(row)
-            lines += [*_table(header, rows), ""]
     else:
         lines += ["No correlations in these results.", ""]
 
