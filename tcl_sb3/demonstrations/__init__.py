@@ -146,16 +146,16 @@ def mirror_demonstrations(demos: Demonstrations, env: Any) -> TransitionsLike:
         ValueError: If the env has no mirror symmetry (or, on TrayCarry, the object has
             none), or the demonstrations' shapes do not match the env.
     """
-    transitions = as_transitions(demos)
+    # as_transitions checks the shapes against the env's spaces (a VecEnv has them too)
+    transitions = as_transitions(demos, env)
     mirror: Callable[[Any, Any], Any] | None
     if hasattr(env, "env_method"):  # a VecEnv: ask its first env
         name = env.get_attr("unwrapped", indices=[0])[0].__class__.__name__
-
-        def mirror(obs: Any, action: Any) -> Any:
-            return env.env_method("mirror", obs, action, indices=[0])[0]
-
-        if not env.has_attr("mirror"):
-            mirror = None
+        mirror = (
+            (lambda obs, act: env.env_method("mirror", obs, act, indices=[0])[0])
+            if env.has_attr("mirror")
+            else None
+        )
     else:
         name = type(env.unwrapped).__name__
         mirror = getattr(env.unwrapped, "mirror", None)
@@ -163,12 +163,6 @@ def mirror_demonstrations(demos: Demonstrations, env: Any) -> TransitionsLike:
         raise ValueError(
             f"{name} has no mirror(obs, action); only tcl_gym envs that declare a mirror "
             "symmetry (e.g. TCL/TrayCarry-v0) can mirror demonstrations."
-        )
-    shape = env.observation_space.shape
-    if np.shape(transitions.obs)[1:] != shape:
-        raise ValueError(
-            f"Demonstration observations have shape {np.shape(transitions.obs)[1:]}, but the "
-            f"environment's observations have shape {shape}."
         )
     obs, acts = mirror(transitions.obs, transitions.acts)
     next_obs, _ = mirror(transitions.next_obs, transitions.acts)
