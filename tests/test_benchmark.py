@@ -346,6 +346,12 @@ def test_planning_errors_are_clear() -> None:
         (["--ray-address", "auto"], "--ray-address needs --backend ray"),
         (["--workers", "0"], "--workers must be >= 1"),
         (["--registry", "no_such_module:X"], "cannot import"),
+        (["--scenarios", "moon"], "unknown scenario(s) ['moon'] in --scenarios"),
+        (["--scenarios", ","], "--scenarios is empty"),
+        (
+            ["--envs", "WallFollow,TrayCarry", "--scenarios", "T-demo"],
+            "keeps none of TCL/WallFollow-v0's test scenarios",
+        ),
     ],
 )
 def test_bad_options_give_a_usage_error(
@@ -357,6 +363,20 @@ def test_bad_options_give_a_usage_error(
     assert main(["bench", *registry, *argv, "--out", str(tmp_path)]) == 2
     assert message in capsys.readouterr().err
     assert not (tmp_path / "results").exists()
+
+
+def test_scenarios_option_narrows_the_test_grid(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    argv = ["--methods", "expert", "--envs", "TrayCarry", "--scenarios", "L-demo,T-demo"]
+    argv += ["--episodes", "2", "--workers", "1", "--no-progress", "--out", str(tmp_path)]
+    assert bench_cli.main(argv) == 0, capsys.readouterr().err
+    (result,) = load_results(tmp_path)
+    # the protocol's order is kept, not the option's
+    assert result["job"]["scenarios"] == ["T-demo", "L-demo"]
+    assert set(result["scenarios"]) == {"T-demo", "L-demo"}
+    report = (tmp_path / "report.md").read_text()
+    assert "T-demo" in report and "L-demo" in report and "bar-random" not in report
 
 
 def test_report_only_without_results(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -4,6 +4,7 @@ Examples::
 
     tcl bench                                   # the small default, every method
     tcl bench --methods tcl,expert --envs WallFollow --seeds 0,1
+    tcl bench --full --envs TrayCarry --scenarios T-demo,L-demo --seeds 0
     tcl bench --full --backend ray --ray-address auto --out runs/bench/full
     tcl bench --report-only --out runs/bench/small
 """
@@ -51,6 +52,11 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--envs", help="comma-separated envs: ids or short names, e.g. TrayCarry,WallFollow"
+    )
+    p.add_argument(
+        "--scenarios",
+        help="comma-separated test scenarios kept in each env (default: the protocol's), "
+        "e.g. T-demo,L-demo for TrayCarry",
     )
     p.add_argument("--seeds", help="comma-separated seeds (default: the protocol's)")
     p.add_argument("--backend", default="local", help="local (process pool) or ray")
@@ -103,6 +109,36 @@ def _env_ids(names: list[str], protocol: Protocol) -> list[str]:
             raise ValueError(f"unknown env {name!r} in --envs; choose from {short} (or {known}).")
         out.append(matches[0])
     return out
+
+
+def _with_scenarios(protocol: Protocol, names: list[str], env_ids: list[str] | None) -> Protocol:
+    """The protocol with each selected env's test scenarios narrowed to ``names``.
+
+    Every selected env must keep at least one scenario, and every name must be a test
+    scenario of some selected env, so that a typo cannot silently run nothing.
+    """
+    if not names:
+        raise ValueError("--scenarios is empty.")
+    selected = [e for e in protocol.envs if env_ids is None or e.env_id in env_ids]
+    offered = {s for e in selected for s in e.scenarios}
+    unknown = [n for n in names if n not in offered]
+    if unknown:
+        raise ValueError(
+            f"unknown scenario(s) {unknown} in --scenarios; the selected envs test "
+            f"{sorted(offered)} (narrow --envs to the env whose scenarios you name)."
+        )
+    envs = []
+    for env in protocol.envs:
+        if env in selected:
+            kept = tuple(s for s in env.scenarios if s in names)
+            if not kept:
+                raise ValueError(
+                    f"--scenarios keeps none of {env.env_id}'s test scenarios "
+                    f"{list(env.scenarios)}; add one of them or leave the env out with --envs."
+                )
+            env = dataclasses.replace(env, scenarios=kept)
+        envs.append(env)
+    return dataclasses.replace(protocol, envs=tuple(envs))
 
 
 def _seeds(text: str | None) -> list[int] | None:
@@ -171,6 +207,8 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
             registry = load_registry(args.registry) if args.registry else default_registry()
         backend = make_backend(args.backend, workers=args.workers, ray_address=args.ray_address)
         env_ids = _env_ids(_split(args.envs) or [], protocol) if args.envs else None
+        if args.scenarios is not None:
+            protocol = _with_scenarios(protocol, _split(args.scenarios) or [], env_ids)
         methods = _split(args.methods)
         if methods is not None and not methods:
             raise ValueError("--methods is empty.")
