@@ -326,6 +326,56 @@ def test_jobs_are_keyed_and_deterministic() -> None:
     assert metrics_of(first) == metrics_of(second)
 
 
+def test_keys_of_earlier_results_stay_valid() -> None:
+    # Computed by the code before `mirror_demonstrations` was a field: results written then
+    # must still be found (and not rerun) when a benchmark resumes
+    job = Job(
+        method="fake",
+        env_id="TCL/TrayCarry-v0",
+        seed=3,
+        scenarios=("T-demo",),
+        episodes=5,
+        learn_timesteps=100,
+        transfer_timesteps=200,
+        demonstrations=32,
+        demonstration_ratio=0.25,
+    )
+    assert job.key == "4d9b9b39a8d02659"
+    assert dataclasses.replace(job, mirror_demonstrations=True).key != job.key
+
+
+def test_mirrored_demonstrations_reach_every_method_alike(tmp_path: Path) -> None:
+    from tcl_sb3.benchmark.jobs import _demonstrations
+    from tcl_sb3.demonstrations import as_transitions
+
+    tray = dataclasses.replace(tiny().env("TCL/TrayCarry-v0"), scenarios=("T-demo",))
+    methods = ["fake", TRUE_COST, EXPERT]
+    plain = plan_jobs(tiny(envs=(tray,), demonstrations=4), methods, REGISTRY)
+    mirrored = plan_jobs(
+        tiny(envs=(tray,), demonstrations=4, mirror_demonstrations=True), methods, REGISTRY
+    )
+    flags = {j.method: j.mirror_demonstrations for j in mirrored}
+    assert flags == {"fake": True, TRUE_COST: True, EXPERT: False}  # the expert learns nothing
+    for before, after in zip(plain[:2], mirrored[:2], strict=True):
+        n = len(as_transitions(_demonstrations(before, for_transfer=True)))
+        doubled = as_transitions(_demonstrations(after, for_transfer=True))
+        assert len(doubled) == 2 * n > 0
+        # the images: TrayCarry's x coordinates (index 0) change sign
+        np.testing.assert_allclose(doubled.obs[n:, 0], -doubled.obs[:n, 0])
+    with pytest.raises(ValueError, match="WallFollow-v0 declares no mirror symmetry"):
+        plan_jobs(tiny(mirror_demonstrations=True), ["fake"], REGISTRY)
+    protocol = tiny(envs=(tray,), demonstrations=4, mirror_demonstrations=True)
+    run = run_benchmark(
+        protocol, tmp_path, methods=["fake"], registry=REGISTRY, backend=LocalBackend(1),
+        progress=False,
+    )  # fmt: skip
+    assert run.ok, load_results(tmp_path)[0].get("error")
+    assert (
+        "mirror images (`--mirror-demonstrations`) in TrayCarry"
+        in (tmp_path / "report.md").read_text()
+    )
+
+
 def test_planning_errors_are_clear() -> None:
     with pytest.raises(ValueError, match="Unknown method 'nope'"):
         plan_jobs(tiny(), ["nope"], REGISTRY)
@@ -346,6 +396,10 @@ def test_planning_errors_are_clear() -> None:
         (["--ray-address", "auto"], "--ray-address needs --backend ray"),
         (["--workers", "0"], "--workers must be >= 1"),
         (["--registry", "no_such_module:X"], "cannot import"),
+        (
+            ["--mirror-demonstrations", "--envs", "WallFollow"],
+            "WallFollow-v0 declares no mirror symmetry",
+        ),
         (["--scenarios", "moon"], "unknown scenario(s) ['moon'] in --scenarios"),
         (["--scenarios", ","], "--scenarios is empty"),
         (

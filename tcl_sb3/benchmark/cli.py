@@ -59,6 +59,12 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
         "e.g. T-demo,L-demo for TrayCarry",
     )
     p.add_argument("--seeds", help="comma-separated seeds (default: the protocol's)")
+    p.add_argument(
+        "--mirror-demonstrations",
+        action="store_true",
+        help="add the demonstrations' mirror images (TrayCarry: left-right) to every "
+        "method's and every transfer's data",
+    )
     p.add_argument("--backend", default="local", help="local (process pool) or ray")
     p.add_argument(
         "--workers",
@@ -168,6 +174,8 @@ def _protocol(args: argparse.Namespace) -> Protocol:
             raise ValueError("--episodes must be >= 1.")
         envs = tuple(dataclasses.replace(e, episodes=args.episodes) for e in protocol.envs)
         changes["envs"] = envs
+    if args.mirror_demonstrations:
+        changes["mirror_demonstrations"] = True
     return dataclasses.replace(protocol, **changes) if changes else protocol
 
 

@@ -84,6 +84,8 @@ class Job:
         correlation_samples: Samples per correlation scenario.
         trajectories: Episodes per scenario whose paths are saved.
         eval_seed: Seed of the first evaluation episode.
+        mirror_demonstrations: Add the demonstrations' mirror images to the method's and
+            to the transfer's data.
     """
 
     method: str
@@ -106,6 +108,7 @@ class Job:
     correlation_samples: int = 0
     trajectories: int = 0
     eval_seed: int = 0
+    mirror_demonstrations: bool = False
 
     def __post_init__(self) -> None:
         # Own copies: callers' dicts (and what SB3 adds to policy_kwargs) never change the key
@@ -131,6 +134,9 @@ class Job:
         """
         data = self.as_dict()
         del data["entry_point"]  # where the code lives, not what is computed
+        if not data["mirror_demonstrations"]:
+            # a field added later: off, it leaves the keys of earlier results unchanged
+            del data["mirror_demonstrations"]
         text = json.dumps(data, sort_keys=True, separators=(",", ":"))
         return hashlib.sha256(text.encode()).hexdigest()[:16]
 
@@ -192,6 +198,9 @@ def plan_jobs(
     if not seeds or len(set(seeds)) != len(seeds):
         raise ValueError(f"Seeds must be a non-empty list of distinct integers, got {seeds}.")
     envs = protocol.envs if env_ids is None else tuple(protocol.env(e) for e in env_ids)
+    if protocol.mirror_demonstrations:
+        for env in envs:
+            _check_mirror_symmetry(env.env_id)
     entry_points: dict[str, str | None] = {}
     for method in methods:
         check_method_name(method)
@@ -230,6 +239,7 @@ def plan_jobs(
                             saclag_kwargs=dict(protocol.saclag_kwargs),
                             demonstration_ratio=protocol.transfer_demonstration_ratio,
                             true_cost_limit=protocol.true_cost_limit,
+                            mirror_demonstrations=protocol.mirror_demonstrations,
                             **common,
                         )
                     )
@@ -250,10 +260,33 @@ def plan_jobs(
                             correlation_scenario=env.correlation_scenario if corr else None,
                             correlation_scenarios=protocol.correlation_scenarios if corr else 0,
                             correlation_samples=protocol.correlation_samples if corr else 0,
+                            mirror_demonstrations=protocol.mirror_demonstrations,
                             **common,
                         )
                     )
     return jobs
+
+
+def _env_class(env_id: str) -> Any:
+    """The class registered under an env id (``ValueError`` if it is not registered)."""
+    import tcl_gym  # noqa: F401  (registers the ids)
+
+    try:
+        entry = gym.spec(env_id).entry_point
+    except gym.error.Error:
+        raise ValueError(f"Unknown env id {env_id!r}.") from None
+    if isinstance(entry, str):
+        module, _, name = entry.partition(":")
+        return getattr(__import__(module, fromlist=[name]), name)
+    return entry
+
+
+def _check_mirror_symmetry(env_id: str) -> None:
+    if getattr(_env_class(env_id), "mirror_observation_signs", None) is None:
+        raise ValueError(
+            f"{env_id} declares no mirror symmetry, so its demonstrations cannot be mirrored; "
+            "drop --mirror-demonstrations or narrow --envs to envs that have one (TrayCarry)."
+        )
 
 
 def env_scenarios(env_id: str) -> dict[str, dict[str, Any]]:
@@ -268,17 +301,7 @@ def env_scenarios(env_id: str) -> dict[str, dict[str, Any]]:
     Raises:
         ValueError: If the id is not registered or its class has no scenarios.
     """
-    import tcl_gym  # noqa: F401  (registers the ids)
-
-    try:
-        entry = gym.spec(env_id).entry_point
-    except gym.error.Error:
-        raise ValueError(f"Unknown env id {env_id!r}.") from None
-    cls: Any = entry
-    if isinstance(entry, str):
-        module, _, name = entry.partition(":")
-        cls = getattr(__import__(module, fromlist=[name]), name)
-    scenarios = getattr(cls, "scenarios", None)
+    scenarios = getattr(_env_class(env_id), "scenarios", None)
     if not isinstance(scenarios, Mapping):
         raise ValueError(f"{env_id} declares no named scenarios.")
     return {k: dict(v) for k, v in scenarios.items()}
@@ -509,23 +532,30 @@ def _demonstrations(job: Job, *, for_transfer: bool = False) -> Any:
     """The first ``job.demonstrations`` shipped demonstrations of the env.
 
     ``None`` when the env ships none, or when ``job.demonstrations`` is ``None`` and they
-    are for the method (which then loads its default).
+    are for the method (which then loads its default). With ``job.mirror_demonstrations``
+    their mirror images are added (transitions, in the env they were recorded in).
     """
     from tcl_sb3.demonstrations import load_demonstrations, shipped_env_ids
 
-    if job.env_id not in shipped_env_ids() or (job.demonstrations is None and not for_transfer):
+    if job.env_id not in shipped_env_ids():
+        return None
+    if job.demonstrations is None and not (for_transfer or job.mirror_demonstrations):
         return None
     demos = list(load_demonstrations(job.env_id))
-    if job.demonstrations is None:
-        return demos
-    if len(demos) < job.demonstrations:
-        logger.warning(
-            "%s ships %d demonstrations, fewer than the protocol's %d: using all.",
-            job.env_id,
-            len(demos),
-            job.demonstrations,
-        )
-    return demos[: job.demonstrations]
+    if job.demonstrations is not None:
+        if len(demos) < job.demonstrations:
+            logger.warning(
+                "%s ships %d demonstrations, fewer than the protocol's %d: using all.",
+                job.env_id,
+                len(demos),
+                job.demonstrations,
+            )
+        demos = demos[: job.demonstrations]
+    if job.mirror_demonstrations:
+        from tcl_sb3.demonstrations import mirror_demonstrations
+
+        return mirror_demonstrations(demos, gym.make(job.env_id))
+    return demos
 
 
 def _seed_everything(seed: int) -> None:

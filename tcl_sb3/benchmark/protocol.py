@@ -95,6 +95,12 @@ class Protocol:
             reference (the same SACLag for all methods).
         method_kwargs: Extra keyword arguments per method name (e.g. TCL's network sizes),
             passed to that method's ``learn_constraint``.
+        mirror_demonstrations: Add the mirror images of the demonstrations (the env's
+            mirror symmetry, :meth:`tcl_gym.envs.base.ConstrainedEnv.mirror`) to every
+            method's ``D_E`` and to the data of every transfer and of the true-cost
+            reference alike. Off in both protocols: it uses knowledge of the env that the
+            paper's methods are not given; TrayCarry's random start-goal conditions need it
+            (``docs/results.md``). Only for envs that declare a mirror symmetry.
     """
 
     name: str
@@ -113,6 +119,7 @@ class Protocol:
     true_cost_limit: float = 0.0
     saclag_kwargs: Mapping[str, Any] = field(default_factory=dict, hash=False)
     method_kwargs: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, hash=False)
+    mirror_demonstrations: bool = False
 
     def __post_init__(self) -> None:
         if not self.envs:

@@ -479,8 +479,21 @@ def _budget_lines(results: Results, lines: list[str]) -> None:
             f"Budgets ({', '.join(envs)}): {learn} learning steps, {transfer} SACLag transfer "
             "steps per scenario."
         )
-    if seen:
+    mirrored = sorted(
+        {short_env(r["env_id"]) for r in results.all if _job(r).get("mirror_demonstrations")}
+    )
+    if mirrored:
+        lines.append(
+            f"Demonstrations and their mirror images (`--mirror-demonstrations`) in "
+            f"{', '.join(mirrored)}, for every method and the true-cost reference."
+        )
+    if seen or mirrored:
         lines.append("")
+
+
+def _job(result: Mapping[str, Any]) -> Mapping[str, Any]:
+    job = result.get("job")
+    return job if isinstance(job, Mapping) else {}
 
 
 def _filename(result: Mapping[str, Any]) -> str:
