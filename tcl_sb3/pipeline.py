@@ -393,11 +393,11 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
         "sac": {**base, "kind": "sac"},
     }
     logger.info(
-        "SACLag transfer and SAC reference: %d steps each in %s %s (%d workers)",
+        "SACLag transfer and SAC reference: %d steps each in %s %s (%s)",
         config.transfer_steps,
         config.env_id,
         env_kwargs,
-        config.workers,
+        "1 worker, one after the other" if config.workers == 1 else f"{config.workers} workers",
     )
     results: dict[str, dict[str, Any]] = {}
     start = time.perf_counter()
