@@ -40,6 +40,12 @@ def main() -> None:
     parser.add_argument("--env", default="TCL/WallFollow-v0")
     parser.add_argument("--env-kwargs", default='{"wall": "sinusoidal"}', help="JSON")
     parser.add_argument("--cost-mode", default="indicator", choices=["indicator", "raw"])
+    parser.add_argument(
+        "--indicator-limit",
+        type=float,
+        default=0.01,
+        help="per-step limit of the indicator cost (transfer's default 0.01)",
+    )
     parser.add_argument("--steps", type=int, default=20_000)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--demos", default=None, help="demonstration folder (default: shipped)")
@@ -65,6 +71,7 @@ def main() -> None:
         args.env,
         env_kwargs,
         cost_mode=args.cost_mode,
+        indicator_limit=args.indicator_limit,
         demonstrations=demos,
         demonstration_ratio=args.demo_ratio,
         total_timesteps=args.steps,
