@@ -22,16 +22,9 @@ import time
 import gymnasium as gym
 
 import tcl_gym
+from tcl_gym import env_class
 from tcl_gym.experts import make_expert, make_greedy
 from tcl_sb3.evaluation import evaluate
-
-
-def env_class(env_id: str) -> type:
-    entry = gym.spec(env_id).entry_point
-    assert isinstance(entry, str)
-    module, name = entry.split(":")
-    cls: type = getattr(__import__(module, fromlist=[name]), name)
-    return cls
 
 
 def main() -> None:

@@ -11,7 +11,10 @@ Importing :mod:`tcl_gym` registers the environments::
     info["cost"], info["is_success"], info["goal_reached"]
 """
 
-from gymnasium.envs.registration import register
+from typing import Any
+
+import gymnasium as gym
+from gymnasium.envs.registration import load_env_creator, register
 
 __version__ = "0.1.0"
 
@@ -52,4 +55,27 @@ register(
     max_episode_steps=EPISODE_STEPS,
 )
 
-__all__ = ["ENV_IDS_2D", "ENV_IDS_PANDA", "EPISODE_STEPS", "__version__"]
+
+def env_class(env_id: str) -> Any:
+    """The class registered under an env id, without making an env.
+
+    Args:
+        env_id: A registered id, e.g. ``"TCL/TrayCarry-v0"``.
+
+    Returns:
+        The entry point (for ``tcl_gym``'s ids, the env class: its ``scenarios``,
+        ``mirror_observation_signs`` and other class attributes).
+
+    Raises:
+        ValueError: If the id is not registered.
+    """
+    try:
+        entry = gym.spec(env_id).entry_point
+    except gym.error.Error:
+        raise ValueError(
+            f"Unknown env id {env_id!r}; tcl_gym registers {[*ENV_IDS_2D, *ENV_IDS_PANDA]}."
+        ) from None
+    return load_env_creator(entry) if isinstance(entry, str) else entry
+
+
+__all__ = ["ENV_IDS_2D", "ENV_IDS_PANDA", "EPISODE_STEPS", "__version__", "env_class"]

@@ -37,17 +37,9 @@ def scenario_kwargs(env_id: str, scenario: str) -> dict[str, Any]:
 
 
 def _env_classes() -> dict[str, Any]:
-    import gymnasium as gym
-
     import tcl_gym
 
-    out = {}
-    for env_id in tcl_gym.ENV_IDS_2D:
-        entry = gym.spec(env_id).entry_point
-        assert isinstance(entry, str)
-        module, name = entry.split(":")
-        out[env_id] = getattr(__import__(module, fromlist=[name]), name)
-    return out
+    return {env_id: tcl_gym.env_class(env_id) for env_id in tcl_gym.ENV_IDS_2D}
 
 
 def demo(args: argparse.Namespace) -> int:

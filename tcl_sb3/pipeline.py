@@ -40,6 +40,7 @@ import gymnasium as gym
 import numpy as np
 
 import tcl_gym  # noqa: F401  (registers the TCL/ ids)
+from tcl_gym import env_class
 from tcl_sb3.common.io import write_json_atomic
 from tcl_sb3.experts import demonstration_expert
 
@@ -144,15 +145,6 @@ class PipelineConfig:
     def env_kwargs(self) -> dict[str, Any]:
         """Constructor arguments of the novel scenario."""
         return dict(env_class(self.env_id).scenarios[self.scenario])
-
-
-def env_class(env_id: str) -> Any:
-    """The class registered under a ``tcl_gym`` id."""
-    entry = gym.spec(env_id).entry_point
-    if not isinstance(entry, str):
-        return entry
-    module, name = entry.split(":")
-    return getattr(__import__(module, fromlist=[name]), name)
 
 
 def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:

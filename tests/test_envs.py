@@ -244,3 +244,13 @@ def test_scenario_ids_cover_paper_grid() -> None:
     assert {"TrayCarry-v0-demo", "WallFollow-v0-demo", "Wipe-v0-demo"} <= names
     assert sum(n.startswith("TrayCarry") for n in names) >= 6  # 3 objects x 2 conditions
     assert len(SCENARIOS) == len(names)
+
+
+def test_env_class_without_making_an_env() -> None:
+    from tcl_gym import env_class
+    from tcl_gym.envs.tray_carry import TrayCarryEnv
+
+    assert env_class("TCL/TrayCarry-v0") is TrayCarryEnv
+    assert "T-random" in env_class("TCL/TrayCarry-v0").scenarios
+    with pytest.raises(ValueError, match="Unknown env id 'TCL/Moon-v0'; tcl_gym registers"):
+        env_class("TCL/Moon-v0")

@@ -39,6 +39,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from tcl_gym import env_class
 from tcl_sb3.benchmark.methods import (
     Registry,
     check_method_name,
@@ -267,22 +268,8 @@ def plan_jobs(
     return jobs
 
 
-def _env_class(env_id: str) -> Any:
-    """The class registered under an env id (``ValueError`` if it is not registered)."""
-    import tcl_gym  # noqa: F401  (registers the ids)
-
-    try:
-        entry = gym.spec(env_id).entry_point
-    except gym.error.Error:
-        raise ValueError(f"Unknown env id {env_id!r}.") from None
-    if isinstance(entry, str):
-        module, _, name = entry.partition(":")
-        return getattr(__import__(module, fromlist=[name]), name)
-    return entry
-
-
 def _check_mirror_symmetry(env_id: str) -> None:
-    if getattr(_env_class(env_id), "mirror_observation_signs", None) is None:
+    if getattr(env_class(env_id), "mirror_observation_signs", None) is None:
         raise ValueError(
             f"{env_id} declares no mirror symmetry, so its demonstrations cannot be mirrored; "
             "drop --mirror-demonstrations or narrow --envs to envs that have one (TrayCarry)."
@@ -301,7 +288,7 @@ def env_scenarios(env_id: str) -> dict[str, dict[str, Any]]:
     Raises:
         ValueError: If the id is not registered or its class has no scenarios.
     """
-    scenarios = getattr(_env_class(env_id), "scenarios", None)
+    scenarios = getattr(env_class(env_id), "scenarios", None)
     if not isinstance(scenarios, Mapping):
         raise ValueError(f"{env_id} declares no named scenarios.")
     return {k: dict(v) for k, v in scenarios.items()}
