@@ -480,7 +480,11 @@ def _budget_lines(results: Results, lines: list[str]) -> None:
             "steps per scenario."
         )
     mirrored = sorted(
-        {short_env(r["env_id"]) for r in results.all if _job(r).get("mirror_demonstrations")}
+        {
+            short_env(r["env_id"])
+            for r in results.all
+            if r.get("job", {}).get("mirror_demonstrations")
+        }
     )
     if mirrored:
         lines.append(
@@ -489,11 +493,6 @@ def _budget_lines(results: Results, lines: list[str]) -> None:
         )
     if seen or mirrored:
         lines.append("")
-
-
-def _job(result: Mapping[str, Any]) -> Mapping[str, Any]:
-    job = result.get("job")
-    return job if isinstance(job, Mapping) else {}
 
 
 def _filename(result: Mapping[str, Any]) -> str:
