@@ -12,10 +12,11 @@ Panda, MuJoCo), from the bar to the T object:
    env's ``task_feature_indices``); the learned constraint ``c`` and its threshold ``xi``
    are saved with ``LearnedConstraint.save``.
 3. **Transfer.** SACLag in the T-object scenario (random start and goal) with the env's
-   task reward and the learned constraint (:func:`tcl_sb3.transfer.transfer`, raw mode:
-   ``E[c - xi] <= 0`` per step) for ``--transfer-steps``; the bar demonstrations are mixed
-   into its minibatches (``--demonstration-ratio``), relabelled with the task reward and
-   the learned cost.
+   task reward and the learned constraint (:func:`tcl_sb3.transfer.transfer` with its
+   defaults: indicator cost ``1[c > xi]``, PID multiplier; the committed table was measured
+   with the raw mode ``E[c - xi] <= 0`` of the time) for ``--transfer-steps``; the bar
+   demonstrations are mixed into its minibatches (``--demonstration-ratio``), relabelled
+   with the task reward and the learned cost.
 4. **Evaluation** on ``--episodes`` T episodes (random start and goal, reset seeds
    ``--eval-seed + k``) with the ground-truth cost ``1[|theta_obj| > 15 deg]``
    (:func:`tcl_sb3.evaluation.evaluate`), next to the bar-tuned scripted expert run on the
@@ -202,7 +203,7 @@ def main() -> None:
             env,
             cost_limit=0.0,
             cost_limit_type="per_step",
-            lagrange_lr=1e-3,  # transfer()'s default
+            lagrange_lr=1e-3,  # transfer()'s default when measured; it now uses the PID rule
             demonstrations=demos,
             demonstration_ratio=args.demonstration_ratio,
             seed=args.seed,

@@ -17,6 +17,7 @@ import json
 from concurrent.futures import ProcessPoolExecutor
 from multiprocessing import get_context
 
+from tcl_sb3.common.io import write_json_atomic
 from tcl_sb3.pipeline import PipelineConfig, _train_and_evaluate
 
 
@@ -74,8 +75,7 @@ def main() -> None:
             f"{m['goal_completion_rate']:.1%}, violation {m['violation_rate']:.2%}, "
             f"train {row['train_seconds']:.0f} s"
         )
-    with open(args.results, "w") as fh:
-        json.dump(rows, fh, indent=2)
+    write_json_atomic(args.results, rows)
 
 
 if __name__ == "__main__":
