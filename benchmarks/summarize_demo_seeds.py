@@ -4,6 +4,9 @@ Usage::
 
     for s in 0 1 2; do tcl demo --seed $s --out runs/demo_s$s; done
     python benchmarks/summarize_demo_seeds.py runs/demo_s0 runs/demo_s1 runs/demo_s2
+
+Each argument is a ``tcl demo`` output folder or its ``metrics.json`` (for example the
+copies in ``benchmarks/results/tcl_demo_*.json``).
 """
 
 from __future__ import annotations
@@ -22,7 +25,8 @@ def fmt(values: list[float], digits: int = 1) -> str:
 
 
 def main() -> None:
-    runs = [json.loads((Path(p) / "metrics.json").read_text()) for p in sys.argv[1:]]
+    paths = [Path(p) for p in sys.argv[1:]]
+    runs = [json.loads((p / "metrics.json" if p.is_dir() else p).read_text()) for p in paths]
     seeds = [r["config"]["seed"] for r in runs]
     print(f"seeds {seeds}\n")
     print("| policy | success | goal reached | violating steps | seeds with 0% success |")
