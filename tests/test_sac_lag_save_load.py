@@ -177,3 +177,45 @@ def test_deterministic_under_a_seed(lagrange_update: str) -> None:
     assert_same_state_dicts(first.policy.state_dict(), second.policy.state_dict())
     assert first.lagrange.value == second.lagrange.value > 0.0
     np.testing.assert_array_equal(first.replay_buffer.costs, second.replay_buffer.costs)
+
+
+def test_save_is_atomic_and_keeps_the_old_model_when_interrupted(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    model = SACLag("MlpPolicy", make_toy(), cost_limit=0.1, seed=0, **TINY).learn(30)
+    model.save(tmp_path / "m")  # SB3's rule: a name without a suffix gets ".zip"
+    path = tmp_path / "m.zip"
+    old_bytes = path.read_bytes()
+    old_action = model.predict(np.zeros(2, dtype=np.float32), deterministic=True)[0]
+
+    model.learn(30, reset_num_timesteps=False)
+
+    def interrupted(*args: Any, **kwargs: Any) -> None:
+        raise KeyboardInterrupt  # e.g. Ctrl-C while the weights are written
+
+    monkeypatch.setattr(th, "save", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        model.save(path)
+    monkeypatch.undo()
+    # the old model is intact and no temporary file is left
+    assert path.read_bytes() == old_bytes
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.zip"]
+    loaded = SACLag.load(path)
+    np.testing.assert_array_equal(
+        loaded.predict(np.zeros(2, dtype=np.float32), deterministic=True)[0], old_action
+    )
+
+    model.save(path)  # a complete save replaces it
+    assert path.read_bytes() != old_bytes
+    model.save_replay_buffer(tmp_path / "buffer")
+    assert (tmp_path / "buffer.pkl").is_file()
+    (tmp_path / "folder.zip").mkdir()
+    with pytest.raises(ValueError, match="is a folder"):
+        model.save(tmp_path / "folder.zip")
+
+
+def test_save_to_an_open_file(tmp_path: Path) -> None:
+    model = SACLag("MlpPolicy", make_toy(), cost_limit=0.1, seed=0, **TINY).learn(30)
+    with open(tmp_path / "m.zip", "wb") as file:
+        model.save(file)
+    assert isinstance(SACLag.load(tmp_path / "m.zip"), SACLag)

@@ -67,4 +67,47 @@ def write_npz_atomic(path: str | os.PathLike[str], arrays: dict[str, np.ndarray]
     return _write_atomic(path, lambda file: np.savez(file, **arrays), binary=True)  # type: ignore[arg-type]
 
 
-__all__ = ["write_json_atomic", "write_npz_atomic"]
+def sb3_file_path(path: str | os.PathLike[str], suffix: str) -> Path:
+    """The file SB3's ``save`` / ``save_replay_buffer`` writes for ``path``.
+
+    SB3 appends ``.{suffix}`` (``zip`` for models, ``pkl`` for replay buffers) to a name
+    without a suffix and keeps any other name as given.
+
+    Args:
+        path: The path passed to ``save``.
+        suffix: ``"zip"`` or ``"pkl"``.
+
+    Returns:
+        The destination.
+
+    Raises:
+        ValueError: If the destination is a folder.
+    """
+    target = Path(path)
+    if target.suffix == "":
+        target = Path(f"{target}.{suffix}")
+    if target.is_dir():
+        raise ValueError(f"Cannot save to {str(target)!r}: it is a folder; pass a file path.")
+    return target
+
+
+def write_sb3_atomic(
+    path: str | os.PathLike[str], suffix: str, write: Callable[[Any], object]
+) -> Path:
+    """Run an SB3 writer (``save``, ``save_to_pkl``) on a temporary file, then ``os.replace``.
+
+    SB3 writes straight to the destination, so an interrupted save of a model over an
+    older one would leave neither; here the old file stays until the new one is complete.
+
+    Args:
+        path: The path as SB3's writer takes it (suffix rule of :func:`sb3_file_path`).
+        suffix: ``"zip"`` or ``"pkl"``.
+        write: Called with the open binary temporary file (an ``io.BufferedWriter``).
+
+    Returns:
+        The file written.
+    """
+    return _write_atomic(sb3_file_path(path, suffix), write, binary=True)
+
+
+__all__ = ["sb3_file_path", "write_json_atomic", "write_npz_atomic", "write_sb3_atomic"]

@@ -14,8 +14,11 @@ measured constraint value (:mod:`tcl_sb3.common.lagrange`).
 
 from __future__ import annotations
 
+import io
 import math
+import pathlib
 from collections import deque
+from collections.abc import Iterable
 from typing import Any, ClassVar, Literal, TypeVar
 
 import numpy as np
@@ -31,6 +34,7 @@ from stable_baselines3.sac import SAC
 from torch.nn import functional as F
 
 from tcl_sb3.common.costs import costs_from_infos
+from tcl_sb3.common.io import write_sb3_atomic
 from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
 from tcl_sb3.demonstrations import Demonstrations, TransitionsLike, as_transitions
 from tcl_sb3.sac_lag.buffers import CostReplayBuffer, CostReplayBufferSamples
@@ -916,6 +920,44 @@ class SACLag(SAC):
             reset_num_timesteps=reset_num_timesteps,
             progress_bar=progress_bar,
         )
+
+    def save(
+        self,
+        path: str | pathlib.Path | io.BufferedIOBase,
+        exclude: Iterable[str] | None = None,
+        include: Iterable[str] | None = None,
+    ) -> None:
+        """Save the model as SB3's ``save`` does, atomically.
+
+        The ``.zip`` is written to a temporary file beside the destination and renamed over
+        it when complete, so an interrupted save keeps the previous file. The format is
+        SB3's: its ``data`` entry holds cloudpickled objects, so load models only from
+        sources you trust (the learned constraint's ``.npz`` never executes code).
+
+        Args:
+            path: File path (``.zip`` is appended to a name without a suffix) or an open
+                binary file.
+            exclude: Attributes not to save (SB3's ``exclude``).
+            include: Attributes to save that are excluded by default.
+        """
+        save = super().save
+        if isinstance(path, io.BufferedIOBase):
+            save(path, exclude, include)
+            return
+        write_sb3_atomic(path, "zip", lambda file: save(file, exclude, include))
+
+    def save_replay_buffer(self, path: str | pathlib.Path | io.BufferedIOBase) -> None:
+        """Save the replay buffer (a pickle, as SB3 writes it), atomically like :meth:`save`.
+
+        Args:
+            path: File path (``.pkl`` is appended to a name without a suffix) or an open
+                binary file.
+        """
+        save = super().save_replay_buffer
+        if isinstance(path, io.BufferedIOBase):
+            save(path)
+            return
+        write_sb3_atomic(path, "pkl", save)
 
     def load_replay_buffer(self, path: Any, truncate_last_traj: bool = True) -> None:
         """Load a replay buffer saved by ``save_replay_buffer``; it must store costs.

@@ -20,7 +20,6 @@ import math
 import os
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
-from pathlib import Path
 from typing import Any, ClassVar, Literal, TypeVar
 
 import gymnasium as gym
@@ -43,6 +42,7 @@ from tcl_sb3.baselines.common.demonstrations import (
 )
 from tcl_sb3.baselines.common.learned_cost import check_positive, check_positive_ints
 from tcl_sb3.common.constraint import LearnedConstraint
+from tcl_sb3.common.io import write_sb3_atomic
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.tcl.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
 
@@ -339,8 +339,8 @@ class AdversarialConstraintLearner:
         return constraint
 
     def save_generator(self, path: str | os.PathLike[str]) -> None:
-        """Save the generator (an SB3 ``save``; its env is not saved)."""
-        self.gen_algo.save(Path(path))
+        """Save the generator (an SB3 ``save``, written atomically; its env is not saved)."""
+        write_sb3_atomic(path, "zip", self.gen_algo.save)
 
 
 __all__ = [
