@@ -14,17 +14,18 @@ from __future__ import annotations
 
 from typing import Any
 
-from tcl_gym import env_class
+import gymnasium as gym
+
+import tcl_gym  # noqa: F401  (registers the TCL/ ids)
 from tcl_sb3.baselines import registry
+from tcl_sb3.baselines.feature_constraint.feature_constraint import default_feature_indices
 from tcl_sb3.benchmark.protocol import FULL
 
 
 def _feature_indices(env: Any) -> list[int]:
-    env_id = env if isinstance(env, str) else env.unwrapped.spec.id
-    indices = getattr(env_class(env_id), "constraint_feature_indices", None)
-    if not indices:
-        raise ValueError(f"{env_id} declares no constraint_feature_indices.")
-    return [int(i) for i in indices]
+    # the same components FC reads (its default), so the variants share FC's input
+    env_obj = gym.make(env) if isinstance(env, str) else env
+    return default_feature_indices(env_obj, int(env_obj.observation_space.shape[0]))
 
 
 def _with_protocol_kwargs(method: str, kwargs: dict[str, Any]) -> dict[str, Any]:
