@@ -2,7 +2,7 @@ r"""Baselines restricted to the env's constraint features, for ``tcl bench --reg
 
 TCL's ``r_c`` and FC read the env's declared ``constraint_feature_indices`` (WallFollow:
 ``d_wall``) by default, GC, AC, ICL-Soft and ICRL the whole observation. This registry
-gives the four the same input, to separate the method from its input::
+gives them the same input, to separate the method from its input::
 
     PYTHONPATH=benchmarks tcl bench --full --envs WallFollow --seeds 0 \
         --registry registry_constraint_features:REGISTRY --methods gc_features \
@@ -49,6 +49,14 @@ def learn_ac_features(env: Any, demonstrations: Any = None, **kwargs: Any) -> An
     )
 
 
+def learn_icl_soft_features(env: Any, demonstrations: Any = None, **kwargs: Any) -> Any:
+    """ICL-Soft whose constraint net reads ``(s'[features], a)``."""
+    kwargs = _with_protocol_kwargs("icl_soft", kwargs)
+    return registry.learn_icl_soft(
+        env, demonstrations, constraint_obs_indices=_feature_indices(env), **kwargs
+    )
+
+
 def learn_icrl_features(env: Any, demonstrations: Any = None, **kwargs: Any) -> Any:
     """ICRL whose feasibility net reads ``(s'[features], a)``."""
     kwargs = _with_protocol_kwargs("icrl", kwargs)
@@ -60,5 +68,6 @@ def learn_icrl_features(env: Any, demonstrations: Any = None, **kwargs: Any) -> 
 REGISTRY = {
     "gc_features": learn_gc_features,
     "ac_features": learn_ac_features,
+    "icl_soft_features": learn_icl_soft_features,
     "icrl_features": learn_icrl_features,
 }
