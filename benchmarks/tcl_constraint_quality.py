@@ -12,6 +12,8 @@ random samples). Used to choose TCL's reward structure and constraint inputs::
         --variant residual-state-action \
             '{"reward_structure": "residual", "reward_inputs": "state_action"}' \
         --out benchmarks/results/tcl_constraint_quality.json
+
+``--save-constraints DIR`` keeps each run's constraint (``DIR/NAME_seedS.npz``).
 """
 
 from __future__ import annotations
@@ -33,7 +35,14 @@ from tcl_sb3.pipeline import constraint_samples, env_class, flag_agreement
 from tcl_sb3.tcl import TCL
 
 
-def score(env_id: str, scenario: str, kwargs: dict[str, Any], seed: int, steps: int) -> dict:
+def score(
+    env_id: str,
+    scenario: str,
+    kwargs: dict[str, Any],
+    seed: int,
+    steps: int,
+    save_as: Path | None = None,
+) -> dict:
     env_kwargs = dict(env_class(env_id).scenarios[scenario])
     start = time.perf_counter()
     tcl = TCL(
@@ -47,6 +56,8 @@ def score(env_id: str, scenario: str, kwargs: dict[str, Any], seed: int, steps: 
     tcl.learn(steps)
     seconds = time.perf_counter() - start
     constraint = tcl.constraint
+    if save_as is not None:  # for constraint_correlations.py and transfer_ablation.py
+        constraint.save(save_as)
     expert = demonstration_expert(env_id, gym.make(env_id, **env_kwargs))
     samples = constraint_samples(
         constraint,
@@ -82,12 +93,28 @@ def main() -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--variant", nargs=2, action="append", metavar=("NAME", "TCL_KWARGS"))
     parser.add_argument("--out", required=True)
+    parser.add_argument(
+        "--save-constraints", type=Path, help="folder for each run's NAME_seedS.npz constraint"
+    )
     args = parser.parse_args()
     torch.set_num_threads(1)
-    results: dict[str, Any] = {"args": vars(args), "variants": {}}
+    results: dict[str, Any] = {
+        "args": {k: v if not isinstance(v, Path) else str(v) for k, v in vars(args).items()},
+        "variants": {},
+    }
     for name, kwargs in args.variant or [("default", "{}")]:
         runs = [
-            score(args.env, args.scenario, json.loads(kwargs), s, args.steps) for s in args.seeds
+            score(
+                args.env,
+                args.scenario,
+                json.loads(kwargs),
+                s,
+                args.steps,
+                None
+                if args.save_constraints is None
+                else args.save_constraints / f"{name}_seed{s}.npz",
+            )
+            for s in args.seeds
         ]
         keys = (
             "true_violations_flagged",
