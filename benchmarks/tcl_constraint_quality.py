@@ -94,14 +94,11 @@ def main() -> None:
     parser.add_argument("--variant", nargs=2, action="append", metavar=("NAME", "TCL_KWARGS"))
     parser.add_argument("--out", required=True)
     parser.add_argument(
-        "--save-constraints", type=Path, help="folder for each run's NAME_seedS.npz constraint"
+        "--save-constraints", help="folder for each run's NAME_seedS.npz constraint"
     )
     args = parser.parse_args()
     torch.set_num_threads(1)
-    results: dict[str, Any] = {
-        "args": {k: v if not isinstance(v, Path) else str(v) for k, v in vars(args).items()},
-        "variants": {},
-    }
+    results: dict[str, Any] = {"args": vars(args), "variants": {}}
     for name, kwargs in args.variant or [("default", "{}")]:
         runs = [
             score(
@@ -112,7 +109,7 @@ def main() -> None:
                 args.steps,
                 None
                 if args.save_constraints is None
-                else args.save_constraints / f"{name}_seed{s}.npz",
+                else Path(args.save_constraints, f"{name}_seed{s}.npz"),
             )
             for s in args.seeds
         ]
