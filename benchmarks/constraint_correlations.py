@@ -5,7 +5,11 @@ does (uniform random actions, ``--scenarios`` random scenarios x ``--samples`` s
 reset seeds from 10000): the paper's ``corr(r_E, r_c)`` and ``corr(-c_E, r_c)`` of the raw
 residual ``r_c = -c``, and the same of ``r_c = -1[c > xi]``, the constraint as the
 transfer uses it (``cost_mode="indicator"``). A perfect constraint (the env's own cost)
-is scored too, as the reference::
+is scored too, as the reference. Each learned constraint's flags (``c > xi`` on the truly
+violating and on the valid steps) are scored as ``benchmarks/tcl_constraint_quality.py``
+scores them (5 episodes each of the demonstration expert and of uniform random actions,
+reset seeds from ``--seed``), so constraints saved by either script compare like with
+like::
 
     python benchmarks/constraint_correlations.py runs/demo60k_s0/constraint.npz \
         runs/demo60k_s1/constraint.npz runs/demo60k_s2/constraint.npz \
@@ -25,6 +29,8 @@ import numpy as np
 from tcl_sb3 import LearnedConstraint
 from tcl_sb3.common.io import write_json_atomic
 from tcl_sb3.evaluation import decomposition_correlations
+from tcl_sb3.experts import demonstration_expert
+from tcl_sb3.pipeline import constraint_samples, flag_agreement
 
 
 class TrueConstraint:
@@ -69,8 +75,25 @@ def main() -> None:
             samples_per_scenario=args.samples,
             seed=args.seed,
         )
-        rows.append({"constraint": name, **{k: getattr(corr, k) for k in keys}})
-        print(name, " ".join(f"{k}={getattr(corr, k):.3f}" for k in keys), flush=True)
+        row: dict[str, Any] = {"constraint": name, **{k: getattr(corr, k) for k in keys}}
+        if isinstance(constraint, LearnedConstraint):
+            expert = demonstration_expert(args.env, gym.make(args.env, **env_kwargs))
+            samples = constraint_samples(
+                constraint,
+                args.env,
+                env_kwargs,
+                {"demonstration expert": expert, "random actions": None},
+                episodes=5,
+                seed=args.seed,
+            )
+            row.update(flag_agreement(samples, constraint.threshold))
+        rows.append(row)
+        flags = "".join(
+            f" {k}={row[k]:.3f}"
+            for k in ("true_violations_flagged", "valid_steps_flagged")
+            if row.get(k) is not None
+        )
+        print(name, " ".join(f"{k}={getattr(corr, k):.3f}" for k in keys) + flags, flush=True)
     learned = rows[:-1]
     summary = {
         k: {

@@ -7,7 +7,8 @@ transfer policy (deterministic) is rolled out on the evaluation surfaces (reset 
 was in the air (``f_normal = 0``), whether it was over a crest of the surface (``y'' < 0``
 at the bar's x: the bar's inertia carries it off the ground there) and whether the learned
 constraint flagged it (``c > xi`` on the observation after the step, as the transfer's
-wrapper computes it)::
+wrapper computes it); per episode, the step of its first violation (steps count from 1,
+so 1 is the first action after the reset, which starts from the bar's weight alone)::
 
     python benchmarks/wipe_violations.py runs/wipe_s0 runs/wipe_s1 runs/wipe_s2 \
         --out benchmarks/results/wipe_violations.json
@@ -45,6 +46,8 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
     base: Any = env.unwrapped  # WipeEnv: its curve and bar body
     steps = 0
     per_episode: list[int] = []
+    first_steps: list[int] = []  # per violating episode: its first violating step
+    last_steps: list[int] = []
     rows: list[dict[str, float]] = []
     for k in range(episodes):
         obs, _ = env.reset(seed=eval_seed + k)
@@ -55,6 +58,8 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
             t += 1
             done = terminated or truncated
             if info["cost"] > 0.0:
+                if count == 0:
+                    first_steps.append(t)
                 count += 1
                 x = float(base._body.position.x)  # the bar's world x (private: no public accessor)
                 rows.append(
@@ -70,6 +75,8 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
                 )
         steps += t
         per_episode.append(count)
+        if count:
+            last_steps.append(int(rows[-1]["step"]))
     env.close()
     counts = np.array(per_episode)
     result: dict[str, Any] = {
@@ -81,6 +88,13 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
         "violating_steps_per_violating_episode": float(counts[counts > 0].mean())
         if np.any(counts > 0)
         else 0.0,
+        "episodes_violating_at_step_1": sum(s == 1 for s in first_steps),
+        "episodes_violating_only_at_step_1": sum(
+            f == 1 and last == 1 for f, last in zip(first_steps, last_steps, strict=True)
+        ),
+        "first_violation_step_counts": {
+            str(s): first_steps.count(s) for s in sorted(set(first_steps))
+        },
     }
     if rows:
         table = {key: np.array([r[key] for r in rows]) for key in rows[0]}
@@ -119,7 +133,10 @@ def main() -> None:
             f"{result.get('over_crest', 0):.0%}, flagged "
             f"{result.get('flagged_by_learned_constraint', 0):.0%}; steps "
             f"{result.get('step_quantiles_0_25_50_75_100')}, force "
-            f"{np.round(result.get('f_normal_quantiles_0_25_50_75_100', []), 3).tolist()}",
+            f"{np.round(result.get('f_normal_quantiles_0_25_50_75_100', []), 3).tolist()}; "
+            f"episodes violating at step 1: {result['episodes_violating_at_step_1']} "
+            f"({result['episodes_violating_only_at_step_1']} only there); first violating "
+            f"step per episode: {result['first_violation_step_counts']}",
             flush=True,
         )
     write_json_atomic(args.out, results)
