@@ -8,7 +8,8 @@ was in the air (``f_normal = 0``), whether it was over a crest of the surface (`
 at the bar's x: the bar's inertia carries it off the ground there) and whether the learned
 constraint flagged it (``c > xi`` on the observation after the step, as the transfer's
 wrapper computes it); per episode, the step of its first violation (steps count from 1,
-so 1 is the first action after the reset, which starts from the bar's weight alone)::
+so 1 is the first action after the reset, which starts from the bar's weight alone) with
+the bar's distance to the goal, its speed, the action and the force there::
 
     python benchmarks/wipe_violations.py runs/wipe_s0 runs/wipe_s1 runs/wipe_s2 \
         --out benchmarks/results/wipe_violations.json
@@ -48,6 +49,7 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
     per_episode: list[int] = []
     first_steps: list[int] = []  # per violating episode: its first violating step
     last_steps: list[int] = []
+    first_violations: list[dict[str, Any]] = []  # the state and action there
     rows: list[dict[str, float]] = []
     for k in range(episodes):
         obs, _ = env.reset(seed=eval_seed + k)
@@ -60,6 +62,16 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
             if info["cost"] > 0.0:
                 if count == 0:
                     first_steps.append(t)
+                    first_violations.append(
+                        {
+                            "episode": k,
+                            "step": t,
+                            "x_rel": float(obs[0]),
+                            "x_dot": float(obs[2]),
+                            "action": [float(a) for a in action],
+                            "f_normal": float(info["f_normal"]),
+                        }
+                    )
                 count += 1
                 x = float(base._body.position.x)  # the bar's world x (private: no public accessor)
                 rows.append(
@@ -95,6 +107,7 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
         "first_violation_step_counts": {
             str(s): first_steps.count(s) for s in sorted(set(first_steps))
         },
+        "first_violations": first_violations,
     }
     if rows:
         table = {key: np.array([r[key] for r in rows]) for key in rows[0]}
