@@ -47,9 +47,7 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
     base: Any = env.unwrapped  # WipeEnv: its curve and bar body
     steps = 0
     per_episode: list[int] = []
-    first_steps: list[int] = []  # per violating episode: its first violating step
-    last_steps: list[int] = []
-    first_violations: list[dict[str, Any]] = []  # the state and action there
+    first_violations: list[dict[str, Any]] = []  # per violating episode: its first one
     rows: list[dict[str, float]] = []
     for k in range(episodes):
         obs, _ = env.reset(seed=eval_seed + k)
@@ -61,7 +59,6 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
             done = terminated or truncated
             if info["cost"] > 0.0:
                 if count == 0:
-                    first_steps.append(t)
                     first_violations.append(
                         {
                             "episode": k,
@@ -88,9 +85,10 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
         steps += t
         per_episode.append(count)
         if count:
-            last_steps.append(int(rows[-1]["step"]))
+            first_violations[-1]["violating_steps"] = count
     env.close()
     counts = np.array(per_episode)
+    first_steps = [v["step"] for v in first_violations]
     result: dict[str, Any] = {
         "run": str(run),
         "episodes": episodes,
@@ -100,9 +98,9 @@ def describe(run: Path, episodes: int, eval_seed: int) -> dict[str, Any]:
         "violating_steps_per_violating_episode": float(counts[counts > 0].mean())
         if np.any(counts > 0)
         else 0.0,
-        "episodes_violating_at_step_1": sum(s == 1 for s in first_steps),
+        "episodes_violating_at_step_1": sum(v["step"] == 1 for v in first_violations),
         "episodes_violating_only_at_step_1": sum(
-            f == 1 and last == 1 for f, last in zip(first_steps, last_steps, strict=True)
+            v["step"] == 1 and v["violating_steps"] == 1 for v in first_violations
         ),
         "first_violation_step_counts": {
             str(s): first_steps.count(s) for s in sorted(set(first_steps))
