@@ -66,6 +66,8 @@ def main() -> None:
     rows = []
     sources: list[tuple[str, Any]] = [(p, LearnedConstraint.load(p)) for p in args.constraints]
     sources.append(("true cost (reference)", TrueConstraint(args.env, env_kwargs)))
+    # the same expert samples every constraint's flags (it does not depend on the constraint)
+    expert = demonstration_expert(args.env, gym.make(args.env, **env_kwargs))
     for name, constraint in sources:
         corr = decomposition_correlations(
             constraint,
@@ -77,7 +79,6 @@ def main() -> None:
         )
         row: dict[str, Any] = {"constraint": name, **{k: getattr(corr, k) for k in keys}}
         if isinstance(constraint, LearnedConstraint):
-            expert = demonstration_expert(args.env, gym.make(args.env, **env_kwargs))
             samples = constraint_samples(
                 constraint,
                 args.env,

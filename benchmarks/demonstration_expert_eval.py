@@ -9,7 +9,8 @@ seeds 10000+) and the ground-truth cost, for each named scenario.
 Usage::
 
     python benchmarks/demonstration_expert_eval.py --env TCL/TrayCarry-v0 \
-        --scenarios L-demo L-random --out benchmarks/results/demonstration_expert_tray_carry_L.json
+        --scenarios T-demo T-random L-demo L-random \
+        --out benchmarks/results/demonstration_expert_tray_carry.json
 """
 
 from __future__ import annotations
@@ -49,16 +50,16 @@ def main() -> None:
             n_episodes=config.episodes,
             seed=config.eval_seed,
         )
+        m = metrics.as_dict()
         results.append(
             {
                 "env": args.env,
                 "scenario": scenario,
                 "env_kwargs": env_kwargs,
-                "metrics": metrics.as_dict(),
+                "metrics": m,
                 "seconds": time.perf_counter() - start,
             }
         )
-        m = metrics.as_dict()
         print(
             f"{scenario}: success {100 * m['task_success_rate']:.1f}%, goal "
             f"{100 * m['goal_completion_rate']:.1f}%, violating steps "
