@@ -118,6 +118,37 @@ def test_batched_functions_match_stepping(scenario: tuple[str, str, dict[str, An
     assert unwrapped.cost(o.reshape(20, 10, -1), a.reshape(20, 10, -1)).shape == (20, 10)
 
 
+@pytest.mark.parametrize("scenario", SCENARIOS, ids=SCENARIO_IDS)
+def test_cost_reads_only_the_declared_constraint_features(
+    scenario: tuple[str, str, dict[str, Any]],
+) -> None:
+    # TCL's r_c and FC read `constraint_feature_indices` by default: the declared features
+    # must be enough to tell a violation, so swapping every other component between
+    # observations leaves the true cost unchanged.
+    env_id, _, kwargs = scenario
+    env = gym.make(env_id, **kwargs)
+    unwrapped = env.unwrapped
+    declared = list(type(unwrapped).constraint_feature_indices)
+    assert declared, f"{env_id} declares no constraint features"
+    policy = make_greedy(env)  # visits the constraint region
+    obs, _ = env.reset(seed=3)
+    next_obs, acts = [], []
+    for t in range(200):
+        act = policy(obs) if t % 2 else env.action_space.sample()
+        obs, _, term, trunc, _ = env.step(act)
+        next_obs.append(obs)
+        acts.append(act)
+        if term or trunc:
+            obs, _ = env.reset()
+    o, a = np.array(next_obs), np.array(acts)
+    cost = unwrapped.cost(o, a)
+    assert 0.0 < cost.mean() < 1.0, "the rollout should hold both valid and violating steps"
+    others = [i for i in range(o.shape[1]) if i not in declared]
+    swapped = o.copy()
+    swapped[:, others] = o[np.random.default_rng(0).permutation(len(o))][:, others]
+    np.testing.assert_array_equal(unwrapped.cost(swapped, a), cost)
+
+
 @pytest.mark.parametrize("env_id", tcl_gym.ENV_IDS_2D)
 def test_bad_actions_raise(env_id: str) -> None:
     env = gym.make(env_id)

@@ -123,6 +123,12 @@ def test_info_and_batched_functions_match_stepping(env_id: str) -> None:
     costs = np.array([i["cost"] for i in out["info"][1:]])
     np.testing.assert_array_equal(base.cost(o, a), costs)
     assert costs.sum() > 0, "the greedy steps never entered the constraint region"
+    # the declared constraint features (TCL's and FC's default inputs) tell a violation
+    # alone: swapping every other component between steps leaves the cost unchanged
+    others = [i for i in range(o.shape[1]) if i not in type(base).constraint_feature_indices]
+    swapped = o.copy()
+    swapped[:, others] = o[np.random.default_rng(0).permutation(len(o))][:, others]
+    np.testing.assert_array_equal(base.cost(swapped, a), costs)
     assert base.cost(o.reshape(4, 6, -1), a.reshape(4, 6, -1)).shape == (4, 6)
     assert base.task_features(o).shape == (len(o), 2)
     with pytest.raises(ValueError, match="obs"):

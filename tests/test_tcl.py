@@ -275,10 +275,11 @@ def test_additive_structure_keeps_the_constraint_off_the_task_inputs() -> None:
     assert {id(p) for p in model.task_reward_net.parameters()} <= trained
     assert model.residual_reward_net is not None
     assert {id(p) for p in model.residual_reward_net.parameters()} <= trained
-    # Without declared indices r_c reads every non-task index; explicit ones win
-    explicit = TCL("MlpPolicy", "TCL/Wipe-v0", constraint_obs_indices=[4], **TINY)
+    # The declared constraint features are the default inputs; explicit ones win
+    assert TCL("MlpPolicy", "TCL/Wipe-v0", **TINY).constraint_obs_indices == [4]  # force
+    explicit = TCL("MlpPolicy", "TCL/Wipe-v0", constraint_obs_indices=[2, 4], **TINY)
     assert explicit.residual_reward_net is not None
-    assert explicit.residual_reward_net.obs_indices == [4]
+    assert explicit.residual_reward_net.obs_indices == [2, 4]
     with pytest.raises(ValueError, match="reward_structure"):
         TCL("MlpPolicy", "TCL/WallFollow-v0", reward_structure="product", **TINY)  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="constraint_obs_indices"):

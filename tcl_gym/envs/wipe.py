@@ -237,9 +237,11 @@ class WipeEnv(ConstrainedEnv):
     task_feature_indices: ClassVar[tuple[int, ...]] = (0,)
     #: The paper defines R_p "with a feature d only": the norm of the task features.
     task_feature_transform: ClassVar[str] = "norm"
-    #: The constraint's inputs: the bar's velocity and the normal force, not its
-    #: displacement from the goal.
-    constraint_feature_indices: ClassVar[tuple[int, ...]] = (2, 3, 4)
+    #: The constraint's inputs, the feature the paper's force constraint is defined on: the
+    #: normal force. Until session 10 also the bar's two velocities, which let the threshold
+    #: be set by a fast demonstration step and admitted forces down to about 0.75 N
+    #: (docs/results.md, "Which inputs Wipe's constraint should read").
+    constraint_feature_indices: ClassVar[tuple[int, ...]] = (4,)
 
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},

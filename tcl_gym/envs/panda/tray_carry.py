@@ -262,9 +262,11 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
 
     #: Observation indices of the task features ``[x_tray, x_goal]`` (the paper's two).
     task_feature_indices: ClassVar[tuple[int, ...]] = (0, 14)
-    #: The constraint's inputs: velocities and angles of the tray and the object, no
-    #: position (``x_tray``, ``x_obj`` and ``x_goal`` locate the task).
-    constraint_feature_indices: ClassVar[tuple[int, ...]] = (1, 2, 3, 4, 5, 6, 8, 9, 10, 11, 12, 13)
+    #: The constraint's inputs, the feature the paper's angle constraint is defined on: the
+    #: object's angle (``sin``/``cos`` of ``theta_obj`` and ``2 theta_obj``). Until session 10
+    #: these were the 12 velocities and angles of the tray and the object, which also flagged
+    #: fast valid motion (docs/results.md, "Which inputs TrayCarry's constraint should read").
+    constraint_feature_indices: ClassVar[tuple[int, ...]] = (10, 11, 12, 13)
 
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "random": {},
