@@ -58,6 +58,7 @@ def main() -> None:
     parser.add_argument("--saclag", default="{}", help="more SACLag keyword arguments, JSON")
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--out", required=True, help="result JSON")
+    parser.add_argument("--save-model", default=None, help="also save the policy (.zip) here")
     args = parser.parse_args()
 
     torch.set_num_threads(1)
@@ -81,6 +82,8 @@ def main() -> None:
         **json.loads(args.saclag),
     )
     seconds = time.perf_counter() - start
+    if args.save_model is not None:  # for replays (e.g. benchmarks/constraint_figure.py)
+        model.save(args.save_model)
     metrics = evaluate(
         model, args.env, env_kwargs=env_kwargs, n_episodes=args.episodes, seed=10_000
     ).as_dict()
