@@ -82,7 +82,7 @@ def main() -> None:
         **json.loads(args.saclag),
     )
     seconds = time.perf_counter() - start
-    if args.save_model is not None:  # for replays (e.g. benchmarks/constraint_figure.py)
+    if args.save_model is not None:  # for replays (tray_carry_failures.py, constraint_figure.py)
         model.save(args.save_model)
     metrics = evaluate(
         model, args.env, env_kwargs=env_kwargs, n_episodes=args.episodes, seed=10_000

@@ -238,7 +238,7 @@ class WipeEnv(ConstrainedEnv):
     #: The paper defines R_p "with a feature d only": the norm of the task features.
     task_feature_transform: ClassVar[str] = "norm"
     #: The constraint's inputs, the feature the paper's force constraint is defined on: the
-    #: normal force. Until session 10 also the bar's two velocities, which let the threshold
+    #: normal force. Before 2026-12-14 also the bar's two velocities, which let the threshold
     #: be set by a fast demonstration step and admitted forces down to about 0.75 N
     #: (docs/results.md, "Which inputs Wipe's constraint should read").
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (4,)
