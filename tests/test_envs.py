@@ -131,6 +131,7 @@ def test_cost_reads_only_the_declared_constraint_features(
     declared = list(type(unwrapped).constraint_feature_indices)
     assert declared, f"{env_id} declares no constraint features"
     policy = make_greedy(env)  # visits the constraint region
+    env.action_space.seed(3)
     obs, _ = env.reset(seed=3)
     next_obs, acts = [], []
     for t in range(200):
