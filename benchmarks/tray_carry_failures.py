@@ -21,10 +21,11 @@ import numpy as np
 
 import tcl_gym  # noqa: F401  (registers the envs)
 from tcl_sb3.common.io import write_json_atomic
+from tcl_sb3.pipeline import CONSTRAINT_VARIABLES
 from tcl_sb3.sac_lag import SACLag
 
 ENV_ID = "TCL/TrayCarry-v0"
-X_TRAY, SIN_OBJ, COS_OBJ, X_GOAL = 0, 10, 11, 14  # observation indices (world angle)
+X_TRAY, X_GOAL = 0, 14  # observation indices
 
 
 def main() -> None:
@@ -39,6 +40,7 @@ def main() -> None:
     env_kwargs = json.loads(args.env_kwargs)
     env = gym.make(ENV_ID, **env_kwargs)
     model = SACLag.load(args.policy, device="cpu")
+    _, object_tilt_deg = CONSTRAINT_VARIABLES[ENV_ID]  # the world tilt the true cost reads
     episodes = []
     for k in range(args.episodes):
         obs, _ = env.reset(seed=args.seed + k)
@@ -48,7 +50,7 @@ def main() -> None:
         while not done:
             action, _ = model.predict(obs, deterministic=True)
             obs, _, terminated, truncated, info = env.step(action)
-            tilts.append(abs(float(np.degrees(np.arctan2(obs[SIN_OBJ], obs[COS_OBJ])))))
+            tilts.append(abs(float(object_tilt_deg(obs))))
             success, goal_reached = bool(info["is_success"]), bool(info["goal_reached"])
             steps += 1
             done = terminated or truncated
