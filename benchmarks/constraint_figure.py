@@ -3,10 +3,10 @@
 The figure of ``tcl demo`` (``tcl_sb3.pipeline.plot_constraint``) for a constraint file
 learned elsewhere (``tcl_constraint_quality.py --save-constraints``), with samples of the
 demonstration expert and of uniform random actions in the novel scenario, and, when
-``--policy`` names a saved SACLag (``transfer_ablation.py``'s model), of that policy::
+``--policy`` names a saved SACLag (``transfer_ablation.py --save-model``), of that policy::
 
-    python benchmarks/constraint_figure.py runs/wipe/default_seed0.npz --env TCL/Wipe-v0 \
-        --env-kwargs '{"surface": "sinusoidal"}' --out docs/img/tcl_demo_wipe_seed0.png
+    python benchmarks/constraint_figure.py runs/s10/wipe/default_seed0.npz --env TCL/Wipe-v0 \
+        --env-kwargs '{"surface": "sinusoidal"}' --out docs/img/tcl_wipe_force_seed0.png
 """
 
 from __future__ import annotations

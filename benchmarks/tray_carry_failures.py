@@ -2,12 +2,12 @@
 
 Replays a saved SACLag (``transfer_ablation.py --save-model``) on the evaluation episodes
 (reset seeds 10000+, as every transfer is evaluated) and, for each episode without task
-success, records the start and goal, the distance left at the end, the largest object
-tilt and whether the object was lost::
+success, records the start and goal, the distance left at the end and the largest object
+tilt::
 
     python benchmarks/tray_carry_failures.py runs/s10/transfer_T-random_mirror_s2.zip \
         --env-kwargs '{"object": "T", "start_goal": "random"}' \
-        --out benchmarks/results/tray_carry_failures_T-random_seed2.json
+        --out benchmarks/results/tray_carry_failures_T-random_mirror_object-angle_seed2.json
 """
 
 from __future__ import annotations
