@@ -433,6 +433,36 @@ def test_scenarios_option_narrows_the_test_grid(
     assert "T-demo" in report and "L-demo" in report and "bar-random" not in report
 
 
+def test_scenario_pieces_in_one_folder_report_as_one_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    common = ["--methods", "expert", "--envs", "TrayCarry", "--episodes", "2", "--workers", "1"]
+    common += ["--no-progress"]
+    pieces, whole = tmp_path / "pieces", tmp_path / "whole"
+    for scenarios in ("L-demo", "T-demo"):
+        argv = [*common, "--scenarios", scenarios, "--out", str(pieces)]
+        assert bench_cli.main(argv) == 0, capsys.readouterr().err
+    assert bench_cli.main([*common, "--scenarios", "T-demo,L-demo", "--out", str(whole)]) == 0
+    assert len(load_results(pieces)) == 2
+    from tcl_sb3.benchmark.report import Results
+
+    (combined,) = Results(load_results(pieces)).all
+    (single,) = Results(load_results(whole)).all
+    # the protocol's order, and the same per-episode outcomes as one run over both
+    assert list(combined["scenarios"]) == ["T-demo", "L-demo"]
+    for name in ("T-demo", "L-demo"):
+        outcomes = combined["scenarios"][name]["per_episode"]
+        assert outcomes == single["scenarios"][name]["per_episode"]
+    report = (pieces / "report.md").read_text()
+    assert "combined" in report and "Warning" not in report
+    table = report.split("## Task success on TrayCarry")[1].split("##")[0]
+    assert "T / demo" in table and "L / demo" in table
+    # overlapping pieces are not combined: the latest is used, with a warning
+    argv = [*common, "--scenarios", "T-demo,L-demo", "--out", str(pieces)]
+    assert bench_cli.main(argv) == 0, capsys.readouterr().err
+    assert "several results" in (pieces / "report.md").read_text()
+
+
 def test_report_only_without_results(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert bench_cli.main(["--report-only", "--out", str(tmp_path)]) == 2
     assert "No benchmark results" in capsys.readouterr().err

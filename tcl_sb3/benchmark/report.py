@@ -64,6 +64,85 @@ METRICS = (
 _COLORS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3", "#8c8c8c")
 
 
+def _piece_signature(result: Mapping[str, Any]) -> str:
+    """What a scenario piece shares with the others it can be combined with."""
+    job = {k: v for k, v in dict(result.get("job") or {}).items() if k != "scenarios"}
+    return json.dumps([job, result.get("threshold")], sort_keys=True, default=str)
+
+
+def combine_scenario_pieces(
+    results: Sequence[Mapping[str, Any]],
+) -> tuple[list[Mapping[str, Any]], list[list[str]]]:
+    """Combine the successful results of one job's scenarios run piece by piece.
+
+    Results are combined when they have the same method, env and seed, succeeded, have
+    equal job settings apart from their scenarios, learned the same constraint (equal
+    threshold, so the correlations of any piece are those of the constraint) and evaluate
+    pairwise disjoint scenarios. The combined result has the union of the scenarios (in the
+    env's order where it is known), the correlations of the first piece, the summed
+    wall-clock and the latest finish time; ``scenario_keys`` maps each scenario to the key
+    of the result it comes from. Everything else is returned unchanged.
+
+    Args:
+        results: Result dicts.
+
+    Returns:
+        The results with the pieces combined, and the names of each combined group.
+    """
+    groups: dict[tuple[str, str, int, str], list[Mapping[str, Any]]] = defaultdict(list)
+    rest: list[Mapping[str, Any]] = []
+    for r in results:
+        if r.get("status") == "ok" and r.get("scenarios"):
+            ident = (str(r["method"]), str(r["env_id"]), int(r["seed"]), _piece_signature(r))
+            groups[ident].append(r)
+        else:
+            rest.append(r)
+    out: list[Mapping[str, Any]] = []
+    merged_names: list[list[str]] = []
+    for (_, env_id, _, _), pieces in groups.items():
+        names = [set(p["scenarios"]) for p in pieces]
+        disjoint = sum(len(n) for n in names) == len(set().union(*names))
+        if len(pieces) == 1 or not disjoint:
+            out.extend(pieces)
+            continue
+        pieces = sorted(pieces, key=lambda p: str(p.get("finished_at") or ""))
+        scenarios: dict[str, Any] = {}
+        scenario_keys: dict[str, str] = {}
+        for p in pieces:
+            for name, s in p["scenarios"].items():
+                scenarios[name] = s
+                scenario_keys[name] = str(p["key"])
+        order = _env_scenario_order(env_id)
+        ordered = sorted(scenarios, key=lambda n: order.index(n) if n in order else len(order))
+        first, last = pieces[0], pieces[-1]
+        job = dict(first.get("job") or {})
+        job["scenarios"] = ordered
+        clocks = [p.get("wall_clock_s") for p in pieces]
+        wall_clock = None if None in clocks else float(sum(float(c or 0.0) for c in clocks))
+        merged = {
+            **first,
+            "key": "+".join(str(p["key"]) for p in pieces),
+            "name": "+".join(str(p["name"]) for p in pieces),
+            "job": job,
+            "scenarios": {n: scenarios[n] for n in ordered},
+            "scenario_keys": {n: scenario_keys[n] for n in ordered},
+            "wall_clock_s": wall_clock,
+            "finished_at": last.get("finished_at"),
+        }
+        out.append(merged)
+        merged_names.append([str(p["name"]) + f" ({', '.join(p['scenarios'])})" for p in pieces])
+    return [*out, *rest], merged_names
+
+
+def _env_scenario_order(env_id: str) -> list[str]:
+    from tcl_sb3.benchmark.jobs import env_scenarios
+
+    try:
+        return list(env_scenarios(env_id))
+    except ValueError:
+        return []
+
+
 @dataclass(frozen=True)
 class Stat:
     """Mean and sample standard deviation over seeds.
@@ -119,20 +198,27 @@ def short_env(env_id: str) -> str:
 class Results:
     """The results of a folder, deduplicated and indexed for the tables.
 
-    When several results exist for the same (method, env, seed) (e.g. runs with different
-    budgets in one folder), the most recently finished one is used and a warning is kept.
+    Successful results of the same (method, env, seed) that differ only in their test
+    scenarios (``tcl bench --scenarios`` run piece by piece into one folder) and learned the
+    same constraint (the same threshold) are combined into one result over the union of
+    their scenarios (see :func:`combine_scenario_pieces`). When several results remain for
+    the same (method, env, seed) (e.g. runs with different budgets in one folder), the most
+    recently finished one is used and a warning is kept.
 
     Args:
         results: Result dicts (:func:`tcl_sb3.benchmark.store.load_results`).
+        plan: The latest run's ``plan.json`` (its jobs without a result are named in a
+            warning).
     """
 
     def __init__(
         self, results: Sequence[Mapping[str, Any]], plan: Mapping[str, Any] | None = None
     ) -> None:
         self.warnings: list[str] = []
+        combined, self.combined_from = combine_scenario_pieces(results)
         latest: dict[tuple[str, str, int], Mapping[str, Any]] = {}
         duplicated: list[str] = []
-        for result in results:
+        for result in combined:
             ident = (str(result["method"]), str(result["env_id"]), int(result["seed"]))
             if ident in latest:
                 duplicated.append(str(result["name"]))
@@ -309,6 +395,13 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
     lines.append("")
     for warning in results.warnings:
         lines.append(f"> **Warning:** {warning}")
+        lines.append("")
+    if results.combined_from:
+        lines.append(
+            "Runs of the same job over different scenarios (`--scenarios`), combined: "
+            + "; ".join(" + ".join(f"`{n}`" for n in group) for group in results.combined_from)
+            + "."
+        )
         lines.append("")
     _budget_lines(results, lines)
 
@@ -536,6 +629,7 @@ def write_csv(results: Results, out: Path) -> dict[str, Path]:
             rows.append(
                 {
                     **base,
+                    "key": (r.get("scenario_keys") or {}).get(name, r["key"]),
                     "scenario": name,
                     "object": kwargs.get("object", "")
                     if isinstance(kwargs.get("object"), str)
@@ -826,6 +920,7 @@ __all__ = [
     "METHOD_ORDER",
     "Results",
     "Stat",
+    "combine_scenario_pieces",
     "markdown_report",
     "method_label",
     "order_methods",
