@@ -447,6 +447,10 @@ def test_scenario_pieces_in_one_folder_report_as_one_run(
     from tcl_sb3.benchmark.report import Results
 
     (combined,) = Results(load_results(pieces)).all
+    # a piece written before a job field existed (it has its default) still combines
+    older, newer = load_results(pieces)
+    del older["job"]["mirror_demonstrations"]
+    assert len(Results([older, newer]).all) == 1
     (single,) = Results(load_results(whole)).all
     # the protocol's order, and the same per-episode outcomes as one run over both
     assert list(combined["scenarios"]) == ["T-demo", "L-demo"]

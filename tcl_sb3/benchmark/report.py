@@ -65,8 +65,21 @@ _COLORS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#d
 
 
 def _piece_signature(result: Mapping[str, Any]) -> str:
-    """What a scenario piece shares with the others it can be combined with."""
-    job = {k: v for k, v in dict(result.get("job") or {}).items() if k != "scenarios"}
+    """What a scenario piece shares with the others it can be combined with.
+
+    The job is read back through :class:`~tcl_sb3.benchmark.jobs.Job`, so that results
+    written before a field was added (it then has its default) compare equal to newer ones;
+    as in the job's key, where the method's code lives does not count.
+    """
+    from tcl_sb3.benchmark.jobs import Job
+
+    raw = dict(result.get("job") or {})
+    try:
+        job = Job.from_dict(raw).as_dict()
+    except (KeyError, TypeError):
+        job = raw
+    for name in ("scenarios", "entry_point"):
+        job.pop(name, None)
     return json.dumps([job, result.get("threshold")], sort_keys=True, default=str)
 
 
