@@ -47,10 +47,7 @@ def main() -> None:
     copied = 0
     for folder in FOLDERS:
         for path in sorted((RESULTS / folder / "results").glob("*.json")):
-            result = json.loads(path.read_text())
-            if result.get("method") in METHOD_ORDER and not result.get("job", {}).get(
-                "mirror_demonstrations"
-            ):
+            if json.loads(path.read_text()).get("method") in METHOD_ORDER:
                 shutil.copy2(path, target / path.name)
                 copied += 1
     paths = write_report(args.out)
