@@ -193,6 +193,14 @@ def test_small_protocol_end_to_end(small_run: tuple[Path, Any, float]) -> None:
         assert heading in report
     assert "Demonstration expert (reference)" in report and "SACLag on true cost" in report
     assert "corr(-c_E, -1[c > xi])" in report
+    # the goal/violation table says how many seeds each env's cell averages (one here)
+    table = report.split("## Goal completion and violation")[1].split("##")[0]
+    rows = [line.split(" | ") for line in table.splitlines() if line.startswith("| ")]
+    header, cells = rows[0], {row[0].lstrip("| "): row for row in rows[1:]}
+    assert header.count("seeds") == 3 and len(cells) == 3
+    for row in cells.values():
+        assert len(row) == len(header)
+        assert [row[i] for i, name in enumerate(header) if name == "seeds"] == ["1"] * 3
     for name in ("task_success", "goal_violation", "correlations", "trajectories"):
         png = out / "figures" / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name

@@ -453,14 +453,17 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
     lines.append("")
     header = ["Method"]
     for env_id in results.envs:
-        header += [f"{short_env(env_id)} goal", f"{short_env(env_id)} violation", "failed"]
+        header += [f"{short_env(env_id)} goal", f"{short_env(env_id)} violation", "seeds"]
+        header.append("failed")
     rows = []
     for m in results.methods:
         row = [method_label(m)]
         for env_id in results.envs:
+            # the seeds column tells a one-seed cell (no spread) from a spread of zero
             row += [
                 results.env_stat(m, env_id, "goal_completion_rate").text(),
                 results.env_stat(m, env_id, "violation_rate").text(digits=2),
+                str(len(results.select(m, env_id))),
                 str(results.n_failed(m, env_id)),
             ]
         rows.append(row)
