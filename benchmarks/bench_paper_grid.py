@@ -1,14 +1,15 @@
 """One report over the committed ``tcl bench`` folders: the paper's comparison in one place.
 
-The benchmark was run in pieces (one env, or one TrayCarry scenario, per folder, budgets
+The benchmark was run in pieces (one env, or some TrayCarry scenarios, per folder, budgets
 ``--learn-timesteps 10000 --transfer-timesteps 60000 --episodes 100``; each folder's
 ``README.md`` has its command). This script copies the result files of the paper's six
 methods and the two reference rows from those folders into one output folder and writes
 its report with ``tcl bench``'s own report code (``tcl_sb3.benchmark.report``), which
 combines the TrayCarry scenario pieces of one method and seed into one run. The
 ``*_features`` ablations of WallFollow are left out (they are not the paper's methods),
-and so is the mirrored-data folder (a different setting of the same scenarios: the
-report would keep only one of the two).
+and so are the mirrored-data folder (a different setting of the same scenarios: the
+report would keep only one of the two) and the seed-1 TrayCarry folder (two of the six
+scenarios: a seed's TrayCarry mean would be over other scenarios than seed 0's).
 
 Usage::
 
@@ -31,8 +32,10 @@ RESULTS = Path(__file__).resolve().parent / "results"
 FOLDERS = (
     "bench_wall_follow",
     "bench_wipe",
+    "bench_tray_carry_bar",
     "bench_tray_carry_T-demo",
     "bench_tray_carry_L-demo",
+    "bench_tray_carry_TL-random",
 )
 
 
