@@ -48,8 +48,9 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True, help="result JSON")
     args = parser.parse_args()
 
-    results = [r for r in load_results(args.folder) if r["env_id"] == ENV_ID]
-    results = [r for r in results if r.get("status") == "ok"]
+    results = [
+        r for r in load_results(args.folder) if r["env_id"] == ENV_ID and r.get("status") == "ok"
+    ]
     if not results:
         raise SystemExit(f"no successful {ENV_ID} results in {args.folder}/results")
     directions: dict[tuple[str, int, int], np.ndarray] = {}
