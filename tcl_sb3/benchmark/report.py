@@ -453,8 +453,8 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
     lines.append("")
     header = ["Method"]
     for env_id in results.envs:
-        header += [f"{short_env(env_id)} goal", f"{short_env(env_id)} violation", "seeds"]
-        header.append("failed")
+        env = short_env(env_id)
+        header += [f"{env} goal", f"{env} violation", "seeds", "failed"]
     rows = []
     for m in results.methods:
         row = [method_label(m)]
