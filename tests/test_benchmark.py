@@ -201,6 +201,9 @@ def test_small_protocol_end_to_end(small_run: tuple[Path, Any, float]) -> None:
     for row in cells.values():
         assert len(row) == len(header)
         assert [row[i] for i, name in enumerate(header) if name == "seeds"] == ["1"] * 3
+    # and each env's task success, the mean over its scenarios (one here for WallFollow)
+    success = cells["Demonstration expert (reference)"][header.index("WallFollow success")]
+    assert success == f"{100 * expert['scenarios']['sinusoidal']['task_success_rate']:.1f}"
     for name in ("task_success", "goal_violation", "correlations", "trajectories"):
         png = out / "figures" / f"{name}.png"
         assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name

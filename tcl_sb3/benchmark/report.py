@@ -447,20 +447,22 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
 
     lines += ["## Goal completion and violation (paper Fig. comparison-violation)", ""]
     lines.append(
-        "Goal completion ignores violations; violation rate = violating steps / all steps. "
-        "Each env's value is the mean over its test scenarios."
+        "Task success = goal reached with no violation; goal completion ignores violations; "
+        "violation rate = violating steps / all steps. Each env's value is the mean over its "
+        "test scenarios per seed, then over the seeds."
     )
     lines.append("")
     header = ["Method"]
     for env_id in results.envs:
         env = short_env(env_id)
-        header += [f"{env} goal", f"{env} violation", "seeds", "failed"]
+        header += [f"{env} success", f"{env} goal", f"{env} violation", "seeds", "failed"]
     rows = []
     for m in results.methods:
         row = [method_label(m)]
         for env_id in results.envs:
             # the seeds column tells a one-seed cell (no spread) from a spread of zero
             row += [
+                results.env_stat(m, env_id, "task_success_rate").text(),
                 results.env_stat(m, env_id, "goal_completion_rate").text(),
                 results.env_stat(m, env_id, "violation_rate").text(digits=2),
                 str(len(results.select(m, env_id))),
