@@ -11,6 +11,10 @@ and so are the mirrored-data folder (a different setting of the same scenarios: 
 report would keep only one of the two) and the seed-1 TrayCarry folder (two of the six
 scenarios: a seed's TrayCarry mean would be over other scenarios than seed 0's).
 
+Besides the report it writes ``summary.md``: one row per method with each env's task
+success and violation and TrayCarry's success split by start-goal condition (the means
+over the objects), the table that ``docs/results.md`` ("Summary") shows.
+
 Usage::
 
     python benchmarks/bench_paper_grid.py --out benchmarks/results/bench_paper_grid
@@ -25,7 +29,18 @@ import json
 import shutil
 from pathlib import Path
 
-from tcl_sb3.benchmark.report import METHOD_ORDER, write_report
+import numpy as np
+
+from tcl_sb3.benchmark.report import (
+    METHOD_ORDER,
+    Results,
+    Stat,
+    method_label,
+    short_env,
+    tray_cells,
+    write_report,
+)
+from tcl_sb3.benchmark.store import load_results
 
 RESULTS = Path(__file__).resolve().parent / "results"
 #: The folders of the paper's grid (demonstration-only data, no mirror images).
@@ -37,6 +52,43 @@ FOLDERS = (
     "bench_tray_carry_L-demo",
     "bench_tray_carry_TL-random",
 )
+
+
+TRAY = "TCL/TrayCarry-v0"
+
+
+def condition_success(results: Results, method: str, condition: str) -> Stat:
+    """TrayCarry task success over the cells of one start-goal condition, per seed, then seeds."""
+    names = [name for name, _, cond in tray_cells(results, TRAY) if cond == condition]
+    per_seed = []
+    for r in results.select(method, TRAY):
+        values = [r["scenarios"][n]["task_success_rate"] for n in names if n in r["scenarios"]]
+        if len(values) == len(names):  # a seed missing a cell would mix cell sets
+            per_seed.append(float(np.mean(values)))
+    return Stat.of(per_seed)
+
+
+def summary_table(results: Results) -> str:
+    """The compact per-method table: success and violation per env, TrayCarry by condition."""
+    header = ["Method"]
+    for env_id in results.envs:
+        env = short_env(env_id)
+        if env_id == TRAY:
+            header += [f"{env} demo-like success", f"{env} random success"]
+        header += [f"{env} success", f"{env} violation", "seeds"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for m in results.methods:
+        row = [method_label(m)]
+        for env_id in results.envs:
+            if env_id == TRAY:
+                row += [condition_success(results, m, c).text() for c in ("demo", "random")]
+            row += [
+                results.env_stat(m, env_id, "task_success_rate").text(),
+                results.env_stat(m, env_id, "violation_rate").text(digits=2),
+                str(len(results.select(m, env_id))),
+            ]
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
 
 
 def main() -> None:
@@ -54,6 +106,14 @@ def main() -> None:
                 shutil.copy2(path, target / path.name)
                 copied += 1
     paths = write_report(args.out)
+    summary = args.out / "summary.md"
+    summary.write_text(
+        "# Summary of the paper grid\n\nTask success and violation in %, mean ± sample "
+        "standard deviation over seeds; each env's value is the mean over its test scenarios "
+        "per seed; TrayCarry's demo-like and random columns are the means over its objects. "
+        "Written by `python benchmarks/bench_paper_grid.py`; the full tables are in "
+        "`report.md`.\n\n" + summary_table(Results(load_results(args.out))) + "\n"
+    )
     print(f"{copied} results from {len(FOLDERS)} folders -> {paths['report']}")
 
 
