@@ -7,9 +7,10 @@ methods and the two reference rows from those folders into one output folder and
 its report with ``tcl bench``'s own report code (``tcl_sb3.benchmark.report``), which
 combines the TrayCarry scenario pieces of one method and seed into one run. The
 ``*_features`` ablations of WallFollow are left out (they are not the paper's methods),
-and so are the mirrored-data folder (a different setting of the same scenarios: the
-report would keep only one of the two) and the seed-1 TrayCarry folder (two of the six
-scenarios: a seed's TrayCarry mean would be over other scenarios than seed 0's).
+and so is the mirrored-data folder (a different setting of the same scenarios: the
+report would keep only one of the two). TrayCarry seed 1 is three folders that together
+cover the six cells (a seed with fewer cells would average TrayCarry over other
+scenarios than seed 0's).
 
 Besides the report it writes ``summary.md``: one row per method with each env's task
 success and violation and TrayCarry's success split by start-goal condition (the means
@@ -51,6 +52,9 @@ FOLDERS = (
     "bench_tray_carry_T-demo",
     "bench_tray_carry_L-demo",
     "bench_tray_carry_TL-random",
+    "bench_tray_carry_bar-seed1",
+    "bench_tray_carry_TL-demo-seed1",
+    "bench_tray_carry_TL-random-seed1",
 )
 
 
