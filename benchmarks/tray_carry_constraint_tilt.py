@@ -5,8 +5,10 @@ bench's budget and arguments, one seed), checks that its threshold equals the on
 bench result recorded (the same computation), and sweeps the object's world tilt
 ``θ_obj`` over [-40°, 40°] in the observations the constraint reads (its declared
 features, ``sin``/``cos`` of ``θ_obj`` and ``2 θ_obj``, written into each step of the
-shipped demonstrations): the tilts where ``c <= xi`` holds in every demonstration step,
-in some, in none, next to the true limit (``|θ_obj| <= 15°``)::
+shipped demonstrations): the intervals of tilt where ``c <= xi`` holds in every
+demonstration step (the valid set need not be one interval), next to the true limit
+(``|θ_obj| <= 15°``). ``--constraint`` reads a constraint saved by ``--save`` instead of
+re-learning it (the threshold is checked all the same)::
 
     python benchmarks/tray_carry_constraint_tilt.py \
         benchmarks/results/bench_tray_carry_bar-seed1/results/tcl__TrayCarry-v0__seed1__*.json \
@@ -27,6 +29,7 @@ import tcl_gym  # noqa: F401  (registers the envs)
 from tcl_sb3.baselines.registry import learn_tcl
 from tcl_sb3.common.io import write_json_atomic
 from tcl_sb3.demonstrations import as_transitions, load_demonstrations
+from tcl_sb3.transfer import load_constraint
 
 ENV_ID = "TCL/TrayCarry-v0"
 #: The object's angle features in TrayCarry's observation: sin, cos of θ_obj and 2 θ_obj.
@@ -37,6 +40,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("result", type=Path, help="a tcl bench result JSON of TCL on TrayCarry")
     parser.add_argument("--save", type=Path, default=None, help="write the constraint (.npz)")
+    parser.add_argument("--constraint", type=Path, default=None, help="a saved constraint")
     parser.add_argument("--out", type=Path, required=True, help="result JSON")
     args = parser.parse_args()
     bench = json.loads(args.result.read_text())
@@ -46,13 +50,16 @@ def main() -> None:
     if job.get("mirror_demonstrations"):
         raise ValueError(f"{args.result} used mirrored demonstrations; this script does not.")
     demos = load_demonstrations(ENV_ID)[: job["demonstrations"]]
-    constraint = learn_tcl(
-        ENV_ID,
-        demos,
-        seed=job["seed"],
-        total_timesteps=job["learn_timesteps"],
-        **job["method_kwargs"],
-    )
+    if args.constraint is not None:
+        constraint = load_constraint(args.constraint)
+    else:
+        constraint = learn_tcl(
+            ENV_ID,
+            demos,
+            seed=job["seed"],
+            total_timesteps=job["learn_timesteps"],
+            **job["method_kwargs"],
+        )
     if not math.isclose(constraint.threshold, bench["threshold"], abs_tol=1e-6):
         raise RuntimeError(
             f"re-learned threshold {constraint.threshold} != the bench's {bench['threshold']}"
@@ -69,21 +76,36 @@ def main() -> None:
         share_valid.append(float(np.mean(constraint.cost(obs, steps.acts) <= constraint.threshold)))
     valid = np.array(share_valid)
 
-    def span(mask: np.ndarray) -> list[float] | None:
-        return [float(tilts[mask].min()), float(tilts[mask].max())] if mask.any() else None
+    def intervals(mask: np.ndarray) -> list[list[float]]:
+        """The runs of consecutive swept tilts where ``mask`` holds, as [first, last]."""
+        runs: list[list[float]] = []
+        for deg, inside in zip(tilts.tolist(), mask.tolist(), strict=True):
+            if inside and runs and runs[-1][1] == deg - 0.5:
+                runs[-1][1] = deg
+            elif inside:
+                runs.append([deg, deg])
+        return runs
 
     out = {
         "result": str(args.result),
         "seed": job["seed"],
         "threshold": constraint.threshold,
         "true_limit_deg": 15.0,
-        "valid_in_every_step_deg": span(valid == 1.0),
-        "valid_in_some_step_deg": span(valid > 0.0),
+        "valid_in_every_step_deg": intervals(valid == 1.0),
+        "valid_in_some_step_deg": intervals(valid > 0.0),
         "tilt_deg": tilts.tolist(),
         "share_of_demonstration_steps_valid": share_valid,
     }
     write_json_atomic(args.out, out)
-    print(json.dumps({k: v for k, v in out.items() if not isinstance(v, list) or len(v) == 2}))
+    print(
+        json.dumps(
+            {
+                k: v
+                for k, v in out.items()
+                if k not in ("tilt_deg", "share_of_demonstration_steps_valid")
+            }
+        )
+    )
 
 
 if __name__ == "__main__":
