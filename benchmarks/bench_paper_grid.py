@@ -14,7 +14,10 @@ scenarios than seed 0's).
 
 Besides the report it writes ``summary.md``: one row per method with each env's task
 success and violation and TrayCarry's success split by start-goal condition (the means
-over the objects), the table that ``docs/results.md`` ("Summary") shows.
+over the objects), the table that ``docs/results.md`` ("Summary") shows; and a second
+table, TrayCarry's task success per cell over every seed run, which adds the folders of
+``PARTIAL_FOLDERS``: a seed that does not cover all six cells yet (seed 2, the random
+start-goal cells) is kept out of the report and its env means, but its cells count there.
 
 Usage::
 
@@ -56,6 +59,12 @@ FOLDERS = (
     "bench_tray_carry_TL-demo-seed1",
     "bench_tray_carry_TL-random-seed1",
 )
+#: Folders of a TrayCarry seed that does not cover the six cells yet: only in the per-cell
+#: table of ``summary.md`` (:func:`cell_table`), not in the report.
+PARTIAL_FOLDERS = (
+    "bench_tray_carry_TL-random-seed2",
+    "bench_tray_carry_bar-random-seed2",
+)
 
 
 TRAY = "TCL/TrayCarry-v0"
@@ -95,6 +104,30 @@ def summary_table(results: Results) -> str:
     return "\n".join(lines)
 
 
+def cell_table(results: Results) -> str:
+    """TrayCarry task success per object x start-goal cell over the seeds that ran it.
+
+    Each cell is the mean ± spread over the seeds with a result in that cell (their number
+    in brackets), and each condition's column the mean over the objects, per seed, of the
+    seeds that ran all of its cells (:func:`condition_success`).
+    """
+    cells = tray_cells(results, TRAY)
+    conditions = list(dict.fromkeys(cond for _, _, cond in cells))
+    header = ["Method", *(f"{obj} / {cond}" for _, obj, cond in cells)]
+    header += [f"{cond} (mean of the objects)" for cond in conditions]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for m in results.methods:
+        row = [method_label(m)]
+        for name, _, _ in cells:
+            stat = results.scenario_stat(m, TRAY, name, "task_success_rate")
+            row.append(f"{stat.text()} ({stat.n})")
+        for cond in conditions:
+            stat = condition_success(results, m, cond)
+            row.append(f"{stat.text()} ({stat.n})")
+        lines.append("| " + " | ".join(row) + " |")
+    return "\n".join(lines)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=RESULTS / "bench_paper_grid")
@@ -118,6 +151,23 @@ def main() -> None:
         "Written by `python benchmarks/bench_paper_grid.py`; the full tables are in "
         "`report.md`.\n\n" + summary_table(Results(load_results(args.out))) + "\n"
     )
+    partial = [
+        r
+        for folder in PARTIAL_FOLDERS
+        if (RESULTS / folder / "results").is_dir()
+        for r in load_results(RESULTS / folder)
+        if r.get("method") in METHOD_ORDER
+    ]
+    if partial:
+        every_seed = Results([*load_results(args.out), *partial])
+        with summary.open("a") as f:
+            f.write(
+                "\n## TrayCarry task success per cell, every seed run\n\nIn %, mean ± sample "
+                "standard deviation over the seeds that ran the cell (their number in "
+                "brackets); this table adds the cells of a seed not yet run in all six ("
+                f"{', '.join(f'`{p}`' for p in PARTIAL_FOLDERS)}), which the report and the "
+                "table above leave out.\n\n" + cell_table(every_seed) + "\n"
+            )
     print(f"{copied} results from {len(FOLDERS)} folders -> {paths['report']}")
 
 
