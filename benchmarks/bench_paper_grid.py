@@ -16,8 +16,8 @@ Besides the report it writes ``summary.md``: one row per method with each env's 
 success and violation and TrayCarry's success split by start-goal condition (the means
 over the objects), the table that ``docs/results.md`` ("Summary") shows; and a second
 table, TrayCarry's task success per cell over every seed run, which adds the folders of
-``PARTIAL_FOLDERS``: a seed that does not cover all six cells yet (seed 2, the random
-start-goal cells) is kept out of the report and its env means, but its cells count there.
+``PARTIAL_FOLDERS``: a seed that does not cover all six cells yet (seed 2, the T and L
+objects with random start and goal) is kept out of the report and its env means, but its cells count there.
 
 Usage::
 
@@ -61,10 +61,7 @@ FOLDERS = (
 )
 #: Folders of a TrayCarry seed that does not cover the six cells yet: only in the per-cell
 #: table of ``summary.md`` (:func:`cell_table`), not in the report.
-PARTIAL_FOLDERS = (
-    "bench_tray_carry_TL-random-seed2",
-    "bench_tray_carry_bar-random-seed2",
-)
+PARTIAL_FOLDERS = ("bench_tray_carry_TL-random-seed2",)
 
 
 TRAY = "TCL/TrayCarry-v0"
