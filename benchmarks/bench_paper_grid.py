@@ -17,7 +17,8 @@ success and violation and TrayCarry's success split by start-goal condition (the
 over the objects), the table that ``docs/results.md`` ("Summary") shows; and a second
 table, TrayCarry's task success per cell over every seed run, which adds the folders of
 ``PARTIAL_FOLDERS``: a seed that does not cover all six cells yet (seed 2, the T and L
-objects with random start and goal) is kept out of the report and its env means, but its cells count there.
+objects with random start and goal) is kept out of the report and its env means, but its
+cells count there.
 
 Usage::
 
