@@ -141,13 +141,14 @@ def main() -> None:
                 shutil.copy2(path, target / path.name)
                 copied += 1
     paths = write_report(args.out)
+    grid = load_results(args.out)
     summary = args.out / "summary.md"
     summary.write_text(
         "# Summary of the paper grid\n\nTask success and violation in %, mean ± sample "
         "standard deviation over seeds; each env's value is the mean over its test scenarios "
         "per seed; TrayCarry's demo-like and random columns are the means over its objects. "
         "Written by `python benchmarks/bench_paper_grid.py`; the full tables are in "
-        "`report.md`.\n\n" + summary_table(Results(load_results(args.out))) + "\n"
+        "`report.md`.\n\n" + summary_table(Results(grid)) + "\n"
     )
     partial = [
         r
@@ -157,7 +158,7 @@ def main() -> None:
         if r.get("method") in METHOD_ORDER
     ]
     if partial:
-        every_seed = Results([*load_results(args.out), *partial])
+        every_seed = Results([*grid, *partial])
         with summary.open("a") as f:
             f.write(
                 "\n## TrayCarry task success per cell, every seed run\n\nIn %, mean ± sample "
