@@ -17,7 +17,7 @@ success and violation and TrayCarry's success split by start-goal condition (the
 over the objects), the table that ``docs/results.md`` ("Summary") shows; and a second
 table, TrayCarry's task success per cell over every seed run, which adds the folders of
 ``PARTIAL_FOLDERS``: a seed that does not cover all six cells yet (seed 2, the T and L
-objects with random start and goal) is kept out of the report and its env means, but its
+objects in both start-goal conditions) is kept out of the report and its env means, but its
 cells count there.
 
 Usage::
@@ -62,7 +62,7 @@ FOLDERS = (
 )
 #: Folders of a TrayCarry seed that does not cover the six cells yet: only in the per-cell
 #: table of ``summary.md`` (:func:`cell_table`), not in the report.
-PARTIAL_FOLDERS = ("bench_tray_carry_TL-random-seed2",)
+PARTIAL_FOLDERS = ("bench_tray_carry_TL-random-seed2", "bench_tray_carry_TL-demo-seed2")
 
 
 TRAY = "TCL/TrayCarry-v0"
