@@ -9,8 +9,10 @@ seeds recovers each episode's start and goal: nothing is trained or replayed::
     python benchmarks/bench_tray_direction.py benchmarks/results/bench_tray_carry_TL-random \
         --out benchmarks/results/bench_tray_direction_TL-random.json
 
-Writes, per method, scenario and direction, the number of episodes and the task-success and
-goal-completion rates, and prints them as a markdown table.
+Writes, per method, scenario and direction, the number of episodes, the task-success and
+goal-completion rates and what the failed episodes look like (how many ran out of time with no
+violating step; their mean goal x and start-goal distance next to the successful episodes'),
+and prints the rates as a markdown table.
 """
 
 from __future__ import annotations
@@ -31,15 +33,20 @@ ENV_ID = "TCL/TrayCarry-v0"
 X_TRAY, X_GOAL = 0, 14  # observation indices (as in tray_carry_failures.py)
 
 
-def rightward(kwargs: dict[str, Any], first_seed: int, episodes: int) -> np.ndarray:
-    """Whether each evaluation episode's goal lies right of its start."""
+def start_goal_x(kwargs: dict[str, Any], first_seed: int, episodes: int) -> np.ndarray:
+    """Each evaluation episode's start and goal x (m), shape ``(episodes, 2)``."""
     env = gym.make(ENV_ID, **kwargs)
     out = []
     for k in range(episodes):
         obs, _ = env.reset(seed=first_seed + k)
-        out.append(float(obs[X_GOAL]) > float(obs[X_TRAY]))
+        out.append((float(obs[X_TRAY]), float(obs[X_GOAL])))
     env.close()
-    return np.array(out, dtype=bool)
+    return np.array(out, dtype=np.float64)
+
+
+def mean_or_none(values: np.ndarray) -> float | None:
+    """The mean, rounded to the observation's precision, or ``None`` for no values."""
+    return round(float(values.mean()), 4) if values.size else None
 
 
 def main() -> None:
@@ -54,6 +61,7 @@ def main() -> None:
     if not results:
         raise SystemExit(f"no successful {ENV_ID} results in {args.folder}/results")
     directions: dict[tuple[str, int, int], np.ndarray] = {}
+    max_steps = gym.spec(ENV_ID).max_episode_steps
     rows: list[dict[str, Any]] = []
     for method in order_methods(r["method"] for r in results):
         for result in (r for r in results if r["method"] == method):
@@ -63,11 +71,15 @@ def main() -> None:
                 n, first = len(per_episode["success"]), int(result["job"]["eval_seed"])
                 key = (repr(sorted(kwargs.items())), first, n)
                 if key not in directions:
-                    directions[key] = rightward(kwargs, first, n)
-                right = directions[key]
+                    directions[key] = start_goal_x(kwargs, first, n)
+                start_x, goal_x = directions[key].T
+                right, distance = goal_x > start_x, np.abs(goal_x - start_x)
                 success = np.array(per_episode["success"], dtype=bool)
                 goal = np.array(per_episode["goal_reached"], dtype=bool)
+                safe = np.array(per_episode["violations"]) == 0
+                full_length = np.array(per_episode["length"]) == max_steps
                 for label, mask in (("rightward", right), ("leftward", ~right)):
+                    failed, succeeded = mask & ~success, mask & success
                     rows.append(
                         {
                             "method": method,
@@ -81,6 +93,17 @@ def main() -> None:
                             "goal_completion_rate": float(goal[mask].mean())
                             if mask.any()
                             else None,
+                            # Why the episodes fail: out of time without a violating step
+                            # (the policy stops short), or with violations; and whether the
+                            # failed episodes' goals and distances differ from the others'.
+                            "failures": int(failed.sum()),
+                            "failures_full_length_no_violation": int(
+                                (failed & full_length & safe).sum()
+                            ),
+                            "goal_x_failed_mean": mean_or_none(goal_x[failed]),
+                            "goal_x_succeeded_mean": mean_or_none(goal_x[succeeded]),
+                            "distance_failed_mean": mean_or_none(distance[failed]),
+                            "distance_succeeded_mean": mean_or_none(distance[succeeded]),
                         }
                     )
     write_json_atomic(args.out, {"folder": str(args.folder), "rows": rows})
