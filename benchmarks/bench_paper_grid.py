@@ -8,17 +8,17 @@ its report with ``tcl bench``'s own report code (``tcl_sb3.benchmark.report``), 
 combines the TrayCarry scenario pieces of one method and seed into one run. The
 ``*_features`` ablations of WallFollow are left out (they are not the paper's methods),
 and so is the mirrored-data folder (a different setting of the same scenarios: the
-report would keep only one of the two). TrayCarry seed 1 is three folders that together
-cover the six cells (a seed with fewer cells would average TrayCarry over other
-scenarios than seed 0's).
+report would keep only one of the two). TrayCarry seeds 1 and 2 are three folders each
+that together cover the six cells. A method's TrayCarry seed enters the report only when
+its results cover every cell that some run covers (a seed with fewer cells would average
+TrayCarry over other scenarios than the others'); the seeds that do not yet are set
+aside (``incomplete_tray_seeds``) and named in the printed line.
 
 Besides the report it writes ``summary.md``: one row per method with each env's task
 success and violation and TrayCarry's success split by start-goal condition (the means
 over the objects), the table that ``docs/results.md`` ("Summary") shows; and a second
-table, TrayCarry's task success per cell over every seed run, which adds the folders of
-``PARTIAL_FOLDERS``: a seed that does not cover all six cells yet (seed 2, the T and L
-objects in both start-goal conditions) is kept out of the report and its env means, but its
-cells count there.
+table, TrayCarry's task success per cell over every seed run, in which the set-aside
+seeds' cells count too.
 
 Usage::
 
@@ -33,6 +33,7 @@ import argparse
 import json
 import shutil
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -59,10 +60,10 @@ FOLDERS = (
     "bench_tray_carry_bar-seed1",
     "bench_tray_carry_TL-demo-seed1",
     "bench_tray_carry_TL-random-seed1",
+    "bench_tray_carry_bar-seed2",
+    "bench_tray_carry_TL-demo-seed2",
+    "bench_tray_carry_TL-random-seed2",
 )
-#: Folders of a TrayCarry seed that does not cover the six cells yet: only in the per-cell
-#: table of ``summary.md`` (:func:`cell_table`), not in the report.
-PARTIAL_FOLDERS = ("bench_tray_carry_TL-random-seed2", "bench_tray_carry_TL-demo-seed2")
 
 
 TRAY = "TCL/TrayCarry-v0"
@@ -77,6 +78,17 @@ def condition_success(results: Results, method: str, condition: str) -> Stat:
         if len(values) == len(names):  # a seed missing a cell would mix cell sets
             per_seed.append(float(np.mean(values)))
     return Stat.of(per_seed)
+
+
+def incomplete_tray_seeds(results: list[dict[str, Any]]) -> set[tuple[str, int]]:
+    """The (method, seed) pairs whose TrayCarry results miss a cell that another run has."""
+    covered: dict[tuple[str, int], set[str]] = {}
+    for r in results:
+        if r["env_id"] == TRAY:
+            key = (str(r["method"]), int(r["seed"]))
+            covered.setdefault(key, set()).update(r.get("scenarios", {}))
+    every_cell = set().union(*covered.values()) if covered else set()
+    return {key for key, cells in covered.items() if cells != every_cell}
 
 
 def summary_table(results: Results) -> str:
@@ -134,12 +146,20 @@ def main() -> None:
     if target.exists():
         shutil.rmtree(target)
     target.mkdir(parents=True)
-    copied = 0
+    candidates: list[tuple[Path, dict[str, Any]]] = []
     for folder in FOLDERS:
         for path in sorted((RESULTS / folder / "results").glob("*.json")):
-            if json.loads(path.read_text()).get("method") in METHOD_ORDER:
-                shutil.copy2(path, target / path.name)
-                copied += 1
+            result = json.loads(path.read_text())
+            if result.get("method") in METHOD_ORDER:
+                candidates.append((path, result))
+    incomplete = incomplete_tray_seeds([r for _, r in candidates])
+    partial = []
+    for path, result in candidates:
+        if result["env_id"] == TRAY and (result["method"], int(result["seed"])) in incomplete:
+            partial.append(result)
+        else:
+            shutil.copy2(path, target / path.name)
+    copied = len(candidates) - len(partial)
     paths = write_report(args.out)
     grid = load_results(args.out)
     summary = args.out / "summary.md"
@@ -150,24 +170,25 @@ def main() -> None:
         "Written by `python benchmarks/bench_paper_grid.py`; the full tables are in "
         "`report.md`.\n\n" + summary_table(Results(grid)) + "\n"
     )
-    partial = [
-        r
-        for folder in PARTIAL_FOLDERS
-        if (RESULTS / folder / "results").is_dir()
-        for r in load_results(RESULTS / folder)
-        if r.get("method") in METHOD_ORDER
-    ]
-    if partial:
-        every_seed = Results([*grid, *partial])
-        with summary.open("a") as f:
-            f.write(
-                "\n## TrayCarry task success per cell, every seed run\n\nIn %, mean ± sample "
-                "standard deviation over the seeds that ran the cell (their number in "
-                "brackets); this table adds the cells of a seed not yet run in all six ("
-                f"{', '.join(f'`{p}`' for p in PARTIAL_FOLDERS)}), which the report and the "
-                "table above leave out.\n\n" + cell_table(every_seed) + "\n"
+    set_aside = ", ".join(f"{method_label(m)} seed {seed}" for m, seed in sorted(incomplete))
+    with summary.open("a") as f:
+        f.write(
+            "\n## TrayCarry task success per cell, every seed run\n\nIn %, mean ± sample "
+            "standard deviation over the seeds that ran the cell (their number in brackets)"
+            + (
+                f"; this table adds the cells of the seeds not yet run in all six ({set_aside}),"
+                " which the report and the table above leave out"
+                if incomplete
+                else ""
             )
-    print(f"{copied} results from {len(FOLDERS)} folders -> {paths['report']}")
+            + ".\n\n"
+            + cell_table(Results([*grid, *partial]))
+            + "\n"
+        )
+    print(
+        f"{copied} results from {len(FOLDERS)} folders -> {paths['report']}"
+        + (f"; set aside, TrayCarry cells missing: {set_aside}" if incomplete else "")
+    )
 
 
 if __name__ == "__main__":
