@@ -8,11 +8,14 @@ its report with ``tcl bench``'s own report code (``tcl_sb3.benchmark.report``), 
 combines the TrayCarry scenario pieces of one method and seed into one run. The
 ``*_features`` ablations of WallFollow are left out (they are not the paper's methods),
 and so is the mirrored-data folder (a different setting of the same scenarios: the
-report would keep only one of the two). TrayCarry seeds 1 and 2 are three folders each
-that together cover the six cells. A method's TrayCarry seed enters the report only when
-its results cover every cell that some run covers (a seed with fewer cells would average
-TrayCarry over other scenarios than the others'); the seeds that do not yet are set
-aside (``incomplete_tray_seeds``) and named in the printed line.
+report would keep only one of the two). TrayCarry seeds 1 and 2 are folders that together
+cover the six cells. A method's TrayCarry seed enters the report only when the pieces that
+learned one constraint cover every cell that some run covers (a seed with fewer cells would
+average TrayCarry over other scenarios than the others'); the seeds that do not yet are set
+aside and named in the printed line. A seed retrained on another machine (the same seed can
+learn a slightly different constraint on another CPU model) is not mixed with its first
+training: the group of pieces covering the most cells is used and the others are listed as
+superseded (``select_tray_pieces``).
 
 Besides the report it writes ``summary.md``: one row per method with each env's task
 success and violation and TrayCarry's success split by start-goal condition (the means
@@ -41,6 +44,7 @@ from tcl_sb3.benchmark.report import (
     METHOD_ORDER,
     Results,
     Stat,
+    combine_scenario_pieces,
     method_label,
     short_env,
     tray_cells,
@@ -63,6 +67,7 @@ FOLDERS = (
     "bench_tray_carry_bar-seed2",
     "bench_tray_carry_TL-demo-seed2",
     "bench_tray_carry_TL-random-seed2",
+    "bench_tray_carry_TL-seed2-rerun",
 )
 
 
@@ -80,15 +85,45 @@ def condition_success(results: Results, method: str, condition: str) -> Stat:
     return Stat.of(per_seed)
 
 
-def incomplete_tray_seeds(results: list[dict[str, Any]]) -> set[tuple[str, int]]:
-    """The (method, seed) pairs whose TrayCarry results miss a cell that another run has."""
-    covered: dict[tuple[str, int], set[str]] = {}
-    for r in results:
-        if r["env_id"] == TRAY:
-            key = (str(r["method"]), int(r["seed"]))
-            covered.setdefault(key, set()).update(r.get("scenarios", {}))
-    every_cell = set().union(*covered.values()) if covered else set()
-    return {key for key, cells in covered.items() if cells != every_cell}
+def piece_keys(result: dict[str, Any]) -> set[str]:
+    """The keys of the result files a (possibly combined) result was made from."""
+    return set(result.get("scenario_keys", {}).values()) or {str(result["key"])}
+
+
+def select_tray_pieces(
+    results: list[dict[str, Any]],
+) -> tuple[set[str], set[tuple[str, int]], list[dict[str, Any]]]:
+    """Which TrayCarry result files each (method, seed) uses, as the report would combine them.
+
+    The pieces of a method and seed combine only when they learned the same constraint
+    (``combine_scenario_pieces``: equal thresholds). A seed retrained elsewhere (on another
+    CPU model the same seed can learn a slightly different constraint) leaves two groups;
+    the group covering the most cells is used (of equal ones the latest), the others are
+    superseded and left out, so the report never mixes two constraints of one seed.
+
+    Returns:
+        The keys of the files used, the (method, seed) pairs whose used group misses a cell
+        that another run has (set aside from the report), and the superseded pieces.
+    """
+    tray = [r for r in results if r["env_id"] == TRAY]
+    every_cell = set().union(*(r.get("scenarios", {}) for r in tray)) if tray else set()
+    groups: dict[tuple[str, int], list[dict[str, Any]]] = {}
+    for combined in combine_scenario_pieces(tray)[0]:
+        groups.setdefault((str(combined["method"]), int(combined["seed"])), []).append(
+            dict(combined)
+        )
+    used: set[str] = set()
+    incomplete: set[tuple[str, int]] = set()
+    for ident, candidates in groups.items():
+        best = max(
+            candidates,
+            key=lambda c: (len(c.get("scenarios", {})), str(c.get("finished_at") or "")),
+        )
+        used |= piece_keys(best)
+        if set(best.get("scenarios", {})) != every_cell:
+            incomplete.add(ident)
+    superseded = [r for r in tray if str(r["key"]) not in used]
+    return used, incomplete, superseded
 
 
 def summary_table(results: Results) -> str:
@@ -152,14 +187,17 @@ def main() -> None:
             result = json.loads(path.read_text())
             if result.get("method") in METHOD_ORDER:
                 candidates.append((path, result))
-    incomplete = incomplete_tray_seeds([r for _, r in candidates])
+    used, incomplete, superseded = select_tray_pieces([r for _, r in candidates])
     partial = []
     for path, result in candidates:
-        if result["env_id"] == TRAY and (result["method"], int(result["seed"])) in incomplete:
-            partial.append(result)
-        else:
-            shutil.copy2(path, target / path.name)
-    copied = len(candidates) - len(partial)
+        if result["env_id"] == TRAY:
+            if str(result["key"]) not in used:
+                continue
+            if (result["method"], int(result["seed"])) in incomplete:
+                partial.append(result)
+                continue
+        shutil.copy2(path, target / path.name)
+    copied = len(candidates) - len(partial) - len(superseded)
     paths = write_report(args.out)
     grid = load_results(args.out)
     summary = args.out / "summary.md"
@@ -185,9 +223,22 @@ def main() -> None:
             + cell_table(Results([*grid, *partial]))
             + "\n"
         )
+        if superseded:
+            f.write(
+                "\nLeft out, superseded by a retraining of the same method and seed that "
+                "learned another constraint (threshold) and covers more cells:\n\n"
+                + "\n".join(
+                    f"- {method_label(r['method'])} seed {r['seed']}: "
+                    f"{', '.join(r['scenarios'])} (threshold {r['threshold']}, "
+                    f"finished {r['finished_at']}, CPU {r.get('cpu', 'not recorded')})"
+                    for r in sorted(superseded, key=lambda r: (r["method"], r["finished_at"]))
+                )
+                + "\n"
+            )
     print(
         f"{copied} results from {len(FOLDERS)} folders -> {paths['report']}"
         + (f"; set aside, TrayCarry cells missing: {set_aside}" if incomplete else "")
+        + (f"; {len(superseded)} superseded pieces left out" if superseded else "")
     )
 
 
