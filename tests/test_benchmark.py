@@ -21,7 +21,7 @@ import pytest
 from tcl_sb3.benchmark import EXPERT, SMALL, TRUE_COST, Protocol, run_benchmark
 from tcl_sb3.benchmark import cli as bench_cli
 from tcl_sb3.benchmark.backends import LocalBackend, RayBackend, import_ray
-from tcl_sb3.benchmark.jobs import Job, plan_jobs, run_job
+from tcl_sb3.benchmark.jobs import Job, cpu_model, plan_jobs, run_job
 from tcl_sb3.benchmark.store import ResultStore, load_results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -180,6 +180,8 @@ def test_small_protocol_end_to_end(small_run: tuple[Path, Any, float]) -> None:
     assert tray["threshold"] == FeatureCost.threshold
     assert tray["job"]["demonstration_ratio"] == 0.25  # transfer mixes in the demonstrations
     assert tray["wall_clock_s"] > 0
+    # where it ran: same-seed training is reproducible per CPU model, not across them
+    assert tray["cpu"] == cpu_model() and tray["cpu"]
     wall = next(r for r in results if r["method"] == "fake" and r["env_id"] == WALL)
     assert wall["scenarios"]["sinusoidal"]["trajectories"][0]["curve"]  # the wall, for figures
     expert = next(r for r in results if r["method"] == EXPERT and r["env_id"] == WALL)
@@ -551,6 +553,7 @@ def test_ray_backend_on_a_local_ray(tmp_path: Path) -> None:
     assert sorted(run.failed) == [f"broken-WallFollow-v0-seed{s}" for s in (0, 1)]
     results = load_results(tmp_path)
     assert {r["host"] for r in results}  # recorded where it ran
+    assert all(isinstance(r["cpu"], str) and r["cpu"] for r in results)
     fake = next(r for r in results if r["method"] == "fake" and r["seed"] == 0)
     assert metrics_of(run_job(Job.from_dict(fake["job"]))) == metrics_of(fake)
     assert (tmp_path / "report.md").exists()

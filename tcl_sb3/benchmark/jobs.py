@@ -373,8 +373,26 @@ def new_result(job: Job) -> dict[str, Any]:
         "wall_clock_s": None,
         "finished_at": None,
         "host": platform.node(),
+        "cpu": cpu_model(),
         "versions": _versions(),
     }
+
+
+def cpu_model() -> str:
+    """The CPU's model name, as ``/proc/cpuinfo`` gives it (else :func:`platform.processor`).
+
+    Recorded in every result because CPU training is reproducible on one machine, not
+    across CPU models: torch's kernels round differently on another instruction set, so
+    the same seed can learn a slightly different constraint on another host.
+    """
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if line.lower().startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine() or "unknown"
 
 
 def failure_result(job: Job, error: str, error_type: str = "WorkerError") -> dict[str, Any]:
