@@ -85,45 +85,41 @@ def condition_success(results: Results, method: str, condition: str) -> Stat:
     return Stat.of(per_seed)
 
 
-def piece_keys(result: dict[str, Any]) -> set[str]:
-    """The keys of the result files a (possibly combined) result was made from."""
-    return set(result.get("scenario_keys", {}).values()) or {str(result["key"])}
-
-
 def select_tray_pieces(
     results: list[dict[str, Any]],
-) -> tuple[set[str], set[tuple[str, int]], list[dict[str, Any]]]:
+) -> tuple[set[int], set[tuple[str, int]]]:
     """Which TrayCarry result files each (method, seed) uses, as the report would combine them.
 
     The pieces of a method and seed combine only when they learned the same constraint
     (``combine_scenario_pieces``: equal thresholds). A seed retrained elsewhere (on another
     CPU model the same seed can learn a slightly different constraint) leaves two groups;
     the group covering the most cells is used (of equal ones the latest), the others are
-    superseded and left out, so the report never mixes two constraints of one seed.
+    superseded and left out, so the report never mixes two constraints of one seed. A rerun
+    of the same job has the same key as the first run, so pieces are told apart by their
+    position in ``results``.
 
     Returns:
-        The keys of the files used, the (method, seed) pairs whose used group misses a cell
-        that another run has (set aside from the report), and the superseded pieces.
+        The positions in ``results`` of the TrayCarry files used, and the (method, seed)
+        pairs whose used group misses a cell that another run has (set aside from the
+        report). TrayCarry files at other positions are superseded.
     """
-    tray = [r for r in results if r["env_id"] == TRAY]
-    every_cell = set().union(*(r.get("scenarios", {}) for r in tray)) if tray else set()
-    groups: dict[tuple[str, int], list[dict[str, Any]]] = {}
-    for combined in combine_scenario_pieces(tray)[0]:
-        groups.setdefault((str(combined["method"]), int(combined["seed"])), []).append(
-            dict(combined)
-        )
-    used: set[str] = set()
+    tray = {i: r for i, r in enumerate(results) if r["env_id"] == TRAY}
+    every_cell = set().union(*(r.get("scenarios", {}) for r in tray.values()))
+    relabelled = [{**r, "key": str(i)} for i, r in tray.items()]
+    groups: dict[tuple[str, int], list[Any]] = {}
+    for combined in combine_scenario_pieces(relabelled)[0]:
+        groups.setdefault((str(combined["method"]), int(combined["seed"])), []).append(combined)
+    used: set[int] = set()
     incomplete: set[tuple[str, int]] = set()
     for ident, candidates in groups.items():
         best = max(
             candidates,
             key=lambda c: (len(c.get("scenarios", {})), str(c.get("finished_at") or "")),
         )
-        used |= piece_keys(best)
+        used |= {int(k) for k in (best.get("scenario_keys") or {}).values()} or {int(best["key"])}
         if set(best.get("scenarios", {})) != every_cell:
             incomplete.add(ident)
-    superseded = [r for r in tray if str(r["key"]) not in used]
-    return used, incomplete, superseded
+    return used, incomplete
 
 
 def summary_table(results: Results) -> str:
@@ -187,11 +183,12 @@ def main() -> None:
             result = json.loads(path.read_text())
             if result.get("method") in METHOD_ORDER:
                 candidates.append((path, result))
-    used, incomplete, superseded = select_tray_pieces([r for _, r in candidates])
-    partial = []
-    for path, result in candidates:
+    used, incomplete = select_tray_pieces([r for _, r in candidates])
+    partial, superseded = [], []
+    for i, (path, result) in enumerate(candidates):
         if result["env_id"] == TRAY:
-            if str(result["key"]) not in used:
+            if i not in used:
+                superseded.append(result)
                 continue
             if (result["method"], int(result["seed"])) in incomplete:
                 partial.append(result)
