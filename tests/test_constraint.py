@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import ast
 import json
 import os
 import pickle
@@ -143,8 +144,11 @@ def test_loads_without_env_or_training_code(tmp_path: Path) -> None:
     obs, act = batch(7)
     np.save(tmp_path / "obs.npy", obs)
     np.save(tmp_path / "act.npy", act)
+    # The same torch thread count as this process (conftest): on some CPUs (seen on an AMD
+    # EPYC with AVX2) a float32 matmul rounds differently with 1 and 2 threads.
     code = f"""
-import sys, numpy as np
+import sys, numpy as np, torch
+torch.set_num_threads({th.get_num_threads()})
 from tcl_sb3.common.constraint import LearnedConstraint
 c = LearnedConstraint.load({str(path)!r})
 obs, act = np.load({str(tmp_path / "obs.npy")!r}), np.load({str(tmp_path / "act.npy")!r})
@@ -155,7 +159,7 @@ assert not heavy, heavy
     out = subprocess.run(
         [sys.executable, "-c", code], check=True, capture_output=True, text=True
     ).stdout
-    np.testing.assert_array_equal(np.array(eval(out)), constraint.cost(obs, act))
+    np.testing.assert_array_equal(np.array(ast.literal_eval(out)), constraint.cost(obs, act))
 
 
 class _Exploit:

@@ -219,8 +219,16 @@ def test_shipped_demonstrations(env_id: str) -> None:
         env_kwargs=record["env_kwargs"],
         deterministic=record["extra"].get("deterministic", True),
     )
-    np.testing.assert_array_equal(fresh[0].obs, trajs[0].obs)
-    np.testing.assert_array_equal(fresh[0].acts, trajs[0].acts)
+    if record["expert"].startswith("scripted"):  # numpy arithmetic: the same bits anywhere
+        np.testing.assert_array_equal(fresh[0].obs, trajs[0].obs)
+        np.testing.assert_array_equal(fresh[0].acts, trajs[0].acts)
+    else:
+        # A torch policy gives the same bits on the CPU model it was recorded on; another
+        # model's float32 kernels round differently (measured on an AMD EPYC against the
+        # shipped WallFollow data: at most 1.2e-7, at either thread count), and over one
+        # 100-step episode that stays at rounding size.
+        np.testing.assert_allclose(fresh[0].obs, trajs[0].obs, rtol=0, atol=1e-5)
+        np.testing.assert_allclose(fresh[0].acts, trajs[0].acts, rtol=0, atol=1e-5)
 
 
 def test_unknown_shipped_env_raises() -> None:
