@@ -222,8 +222,9 @@ def main() -> None:
         )
         if superseded:
             f.write(
-                "\nLeft out, superseded by a retraining of the same method and seed that "
-                "learned another constraint (threshold) and covers more cells:\n\n"
+                "\nLeft out, superseded by another training of the same method and seed "
+                "(another constraint, i.e. threshold, or the same cells again) that covers "
+                "more cells or, with as many, finished later:\n\n"
                 + "\n".join(
                     f"- {method_label(r['method'])} seed {r['seed']}: "
                     f"{', '.join(r['scenarios'])} (threshold {r['threshold']}, "
