@@ -219,7 +219,7 @@ def test_shipped_demonstrations(env_id: str) -> None:
         env_kwargs=record["env_kwargs"],
         deterministic=record["extra"].get("deterministic", True),
     )
-    if record["expert"].startswith("scripted"):  # numpy arithmetic: the same bits anywhere
+    if record["expert"].startswith("scripted"):  # no torch: exact on the Intel and AMD hosts
         np.testing.assert_array_equal(fresh[0].obs, trajs[0].obs)
         np.testing.assert_array_equal(fresh[0].acts, trajs[0].acts)
     else:

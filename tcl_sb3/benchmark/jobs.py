@@ -382,7 +382,7 @@ def cpu_model() -> str:
     """The CPU's model name, as ``/proc/cpuinfo`` gives it (else :func:`platform.processor`).
 
     Recorded in every result because CPU training is reproducible on one machine, not
-    across CPU models: torch's kernels round differently on another instruction set, so
+    across CPU models: torch's float32 kernels can round differently on another model, so
     the same seed can learn a slightly different constraint on another host.
     """
     try:
