@@ -1,0 +1,175 @@
+"""The same ``tcl bench`` jobs at two budgets, side by side: does a larger budget change them?
+
+Pairs the successful results of two bench folders that have the same method, env and seed
+(e.g. the reduced-budget grid and the unmodified ``--full`` protocol) and prints, per pair,
+both runs' budgets, task success, goal completion, violation rate (means over the env's
+test scenarios, in %), learned threshold, decomposition correlations at the threshold and
+wall-clock; nothing is trained::
+
+    python benchmarks/bench_budgets.py benchmarks/results/bench_wall_follow \
+        benchmarks/results/bench_full --out benchmarks/results/bench_budgets_wall_follow.json
+
+Results of one folder with no partner in the other are listed as unpaired. With ``--env``
+only that env's results are paired (a short name such as ``WallFollow`` or a full id), with
+``--seeds 0,1`` only those seeds.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from tcl_sb3.benchmark.report import method_label, order_methods, short_env
+from tcl_sb3.benchmark.store import load_results
+from tcl_sb3.common.io import write_json_atomic
+
+Key = tuple[str, str, int]
+
+
+def summary(result: Mapping[str, Any]) -> dict[str, Any]:
+    """One result's budgets and outcomes (rates in %, means over its scenarios)."""
+    scenarios = list(result["scenarios"].values())
+
+    def mean_pct(field: str) -> float:
+        return round(100.0 * float(np.mean([s[field] for s in scenarios])), 2)
+
+    correlations = result.get("correlations") or {}
+    job = result["job"]
+    return {
+        "learn_timesteps": job["learn_timesteps"],
+        "transfer_timesteps": job["transfer_timesteps"],
+        "episodes": job["episodes"],
+        "scenarios": sorted(result["scenarios"]),
+        "task_success": mean_pct("task_success_rate"),
+        "goal_completion": mean_pct("goal_completion_rate"),
+        "violation": mean_pct("violation_rate"),
+        "threshold": result.get("threshold"),
+        "corr_task_at_threshold": correlations.get("indicator_task_vs_residual"),
+        "corr_constraint_at_threshold": correlations.get("indicator_constraint_vs_residual"),
+        "wall_clock_s": round(float(result["wall_clock_s"]), 1),
+        "cpu": result.get("cpu"),
+    }
+
+
+def index(
+    folder: Path, env: str | None, seeds: Sequence[int] | None = None
+) -> dict[Key, dict[str, Any]]:
+    """The successful results of ``folder`` by (method, env id, seed).
+
+    Raises:
+        ValueError: If two successful results share a key (the pairing would be ambiguous).
+    """
+    out: dict[Key, dict[str, Any]] = {}
+    for result in load_results(folder):
+        if result.get("status") != "ok":
+            continue
+        if env is not None and env not in (result["env_id"], short_env(result["env_id"])):
+            continue
+        if seeds is not None and int(result["seed"]) not in seeds:
+            continue
+        key = (str(result["method"]), str(result["env_id"]), int(result["seed"]))
+        if key in out:
+            raise ValueError(
+                f"{folder}: two successful results of {key}; pair folders with one result "
+                "per method, env and seed (e.g. one scenario piece per folder)."
+            )
+        out[key] = result
+    return out
+
+
+def compare(
+    a: Path, b: Path, env: str | None = None, seeds: Sequence[int] | None = None
+) -> dict[str, Any]:
+    """The pairs of ``a`` and ``b`` (see the module docstring), ordered by env and method."""
+    runs_a, runs_b = index(a, env, seeds), index(b, env, seeds)
+    paired = sorted(set(runs_a) & set(runs_b))
+    methods = order_methods({m for m, _, _ in paired})
+    paired.sort(key=lambda k: (k[1], methods.index(k[0]), k[2]))
+    return {
+        "a": str(a),
+        "b": str(b),
+        "pairs": [
+            {
+                "method": m,
+                "env_id": e,
+                "seed": s,
+                "a": summary(runs_a[(m, e, s)]),
+                "b": summary(runs_b[(m, e, s)]),
+            }
+            for m, e, s in paired
+        ],
+        "unpaired_a": [list(k) for k in sorted(set(runs_a) - set(runs_b))],
+        "unpaired_b": [list(k) for k in sorted(set(runs_b) - set(runs_a))],
+    }
+
+
+def _fmt(value: Any) -> str:
+    if value is None:
+        return ""
+    if isinstance(value, float):
+        return f"{value:.2f}" if abs(value) >= 0.01 or value == 0 else f"{value:.4f}"
+    return str(value)
+
+
+def markdown(comparison: Mapping[str, Any]) -> str:
+    """The pairs as a markdown table (``a -> b`` in each cell)."""
+    fields: Sequence[tuple[str, str]] = (
+        ("learn_timesteps", "learn steps"),
+        ("transfer_timesteps", "transfer steps"),
+        ("episodes", "episodes"),
+        ("task_success", "success %"),
+        ("goal_completion", "goal %"),
+        ("violation", "violation %"),
+        ("threshold", "threshold"),
+        ("corr_task_at_threshold", "corr(r_E, .)"),
+        ("corr_constraint_at_threshold", "corr(-c_E, .)"),
+        ("wall_clock_s", "wall-clock s"),
+    )
+    lines = [
+        f"a = `{comparison['a']}`, b = `{comparison['b']}`; each cell `a -> b`.",
+        "",
+        "| env | method | seed | " + " | ".join(label for _, label in fields) + " |",
+        "|---" * (3 + len(fields)) + "|",
+    ]
+    for pair in comparison["pairs"]:
+        cells = [
+            ""
+            if pair["a"][f] is None and pair["b"][f] is None
+            else f"{_fmt(pair['a'][f])} -> {_fmt(pair['b'][f])}"
+            for f, _ in fields
+        ]
+        row = [short_env(pair["env_id"]), method_label(pair["method"]), str(pair["seed"])]
+        lines.append("| " + " | ".join(row + cells) + " |")
+    for side in ("a", "b"):
+        if comparison[f"unpaired_{side}"]:
+            unpaired = comparison[f"unpaired_{side}"]
+            keys = ", ".join(f"{m}/{short_env(e)}/seed{s}" for m, e, s in unpaired)
+            lines += ["", f"Only in {side}: {keys}."]
+    return "\n".join(lines)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("a", type=Path, help="a tcl bench output folder (e.g. the reduced budgets)")
+    parser.add_argument("b", type=Path, help="another one (e.g. the full protocol)")
+    parser.add_argument("--env", help="pair only this env's results (e.g. WallFollow)")
+    parser.add_argument("--seeds", help="pair only these seeds (comma-separated, e.g. 0,1)")
+    parser.add_argument("--out", type=Path, help="also write the pairs as JSON here")
+    args = parser.parse_args()
+    seeds = None if args.seeds is None else [int(x) for x in args.seeds.split(",")]
+    comparison = compare(args.a, args.b, args.env, seeds)
+    if not comparison["pairs"]:
+        raise SystemExit(
+            f"no method, env and seed has a successful result in {args.a} and {args.b}"
+        )
+    if args.out is not None:
+        write_json_atomic(args.out, comparison)
+    print(markdown(comparison))
+
+
+if __name__ == "__main__":
+    main()
