@@ -108,8 +108,8 @@ def compare(
 
 
 def _fmt(value: Any) -> str:
-    if value is None:
-        return ""
+    if value is None:  # e.g. a correlation with a constant indicator
+        return "n/a"
     if isinstance(value, float):
         return f"{value:.2f}" if abs(value) >= 0.01 or value == 0 else f"{value:.4f}"
     return str(value)
