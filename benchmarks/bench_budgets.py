@@ -11,7 +11,16 @@ wall-clock; nothing is trained::
 
 Results of one folder with no partner in the other are listed as unpaired. With ``--env``
 only that env's results are paired (a short name such as ``WallFollow`` or a full id), with
-``--seeds 0,1`` only those seeds.
+``--seeds 0,1`` only those seeds. A job run piece by piece (TrayCarry's cells, one
+``--scenarios`` call each, as in the reduced-budget grid) is combined first, as the report
+does (``combine_scenario_pieces``: same settings and threshold, disjoint scenarios), so it
+pairs with a full run of the same six cells::
+
+    python benchmarks/bench_budgets.py benchmarks/results/bench_paper_grid \
+        benchmarks/results/bench_full --env TrayCarry --seeds 0
+
+When a pair has more than one test scenario, a second table gives each scenario's task
+success and violation (the means above average the scenarios both runs have).
 """
 
 from __future__ import annotations
@@ -23,16 +32,27 @@ from typing import Any
 
 import numpy as np
 
-from tcl_sb3.benchmark.report import method_label, order_methods, short_env
+from tcl_sb3.benchmark.report import (
+    combine_scenario_pieces,
+    method_label,
+    order_methods,
+    short_env,
+)
 from tcl_sb3.benchmark.store import load_results
 from tcl_sb3.common.io import write_json_atomic
 
 Key = tuple[str, str, int]
 
 
-def summary(result: Mapping[str, Any]) -> dict[str, Any]:
-    """One result's budgets and outcomes (rates in %, means over its scenarios)."""
-    scenarios = list(result["scenarios"].values())
+def summary(result: Mapping[str, Any], averaged: Sequence[str] | None = None) -> dict[str, Any]:
+    """One result's budgets and outcomes (rates in %).
+
+    Args:
+        result: A result dict.
+        averaged: The scenarios the means are taken over (default: all of the result's).
+    """
+    names = sorted(result["scenarios"]) if averaged is None else sorted(averaged)
+    scenarios = [result["scenarios"][name] for name in names]
 
     def mean_pct(field: str) -> float:
         return round(100.0 * float(np.mean([s[field] for s in scenarios])), 2)
@@ -43,7 +63,7 @@ def summary(result: Mapping[str, Any]) -> dict[str, Any]:
         "learn_timesteps": job["learn_timesteps"],
         "transfer_timesteps": job["transfer_timesteps"],
         "episodes": job["episodes"],
-        "scenarios": sorted(result["scenarios"]),
+        "scenarios": names,
         "task_success": mean_pct("task_success_rate"),
         "goal_completion": mean_pct("goal_completion_rate"),
         "violation": mean_pct("violation_rate"),
@@ -52,18 +72,27 @@ def summary(result: Mapping[str, Any]) -> dict[str, Any]:
         "corr_constraint_at_threshold": correlations.get("indicator_constraint_vs_residual"),
         "wall_clock_s": round(float(result["wall_clock_s"]), 1),
         "cpu": result.get("cpu"),
+        "per_scenario": {
+            name: {
+                "episodes": int(s["episodes"]),
+                "task_success": round(100.0 * float(s["task_success_rate"]), 2),
+                "violation": round(100.0 * float(s["violation_rate"]), 2),
+            }
+            for name, s in result["scenarios"].items()
+        },
     }
 
 
 def index(
     folder: Path, env: str | None, seeds: Sequence[int] | None = None
 ) -> dict[Key, dict[str, Any]]:
-    """The successful results of ``folder`` by (method, env id, seed).
+    """The successful results of ``folder`` by (method, env id, seed), pieces combined.
 
     Raises:
-        ValueError: If two successful results share a key (the pairing would be ambiguous).
+        ValueError: If two successful results share a key after combining the scenario
+            pieces of one job (the pairing would be ambiguous).
     """
-    out: dict[Key, dict[str, Any]] = {}
+    selected = []
     for result in load_results(folder):
         if result.get("status") != "ok":
             continue
@@ -71,14 +100,24 @@ def index(
             continue
         if seeds is not None and int(result["seed"]) not in seeds:
             continue
-        key = (str(result["method"]), str(result["env_id"]), int(result["seed"]))
+        selected.append(result)
+    combined, _ = combine_scenario_pieces(selected)
+    out: dict[Key, dict[str, Any]] = {}
+    for run in combined:
+        key = (str(run["method"]), str(run["env_id"]), int(run["seed"]))
         if key in out:
             raise ValueError(
                 f"{folder}: two successful results of {key}; pair folders with one result "
                 "per method, env and seed (e.g. one scenario piece per folder)."
             )
-        out[key] = result
+        out[key] = dict(run)
     return out
+
+
+def _shared(a: Mapping[str, Any], b: Mapping[str, Any]) -> list[str] | None:
+    """The scenarios both results evaluate (``None``, each its own, when they share none)."""
+    shared = sorted(set(a["scenarios"]) & set(b["scenarios"]))
+    return shared or None
 
 
 def compare(
@@ -97,10 +136,11 @@ def compare(
                 "method": m,
                 "env_id": e,
                 "seed": s,
-                "a": summary(runs_a[(m, e, s)]),
-                "b": summary(runs_b[(m, e, s)]),
+                "a": summary(runs_a[k], _shared(runs_a[k], runs_b[k])),
+                "b": summary(runs_b[k], _shared(runs_a[k], runs_b[k])),
             }
-            for m, e, s in paired
+            for k in paired
+            for m, e, s in [k]
         ],
         "unpaired_a": [list(k) for k in sorted(set(runs_a) - set(runs_b))],
         "unpaired_b": [list(k) for k in sorted(set(runs_b) - set(runs_a))],
@@ -144,6 +184,26 @@ def markdown(comparison: Mapping[str, Any]) -> str:
         ]
         row = [short_env(pair["env_id"]), method_label(pair["method"]), str(pair["seed"])]
         lines.append("| " + " | ".join(row + cells) + " |")
+    scenario_rows = []
+    for pair in comparison["pairs"]:
+        cells_a, cells_b = pair["a"]["per_scenario"], pair["b"]["per_scenario"]
+        if len(cells_a) < 2 and len(cells_b) < 2:
+            continue
+        for name in [*cells_a, *(n for n in cells_b if n not in cells_a)]:
+            a, b = cells_a.get(name, {}), cells_b.get(name, {})
+            cells = [
+                f"{_fmt(a.get(f))} -> {_fmt(b.get(f))}"
+                for f in ("episodes", "task_success", "violation")
+            ]
+            row = [short_env(pair["env_id"]), method_label(pair["method"]), str(pair["seed"])]
+            scenario_rows.append("| " + " | ".join([*row, name, *cells]) + " |")
+    if scenario_rows:
+        lines += [
+            "",
+            "| env | method | seed | scenario | episodes | success % | violation % |",
+            "|---" * 7 + "|",
+            *scenario_rows,
+        ]
     for side in ("a", "b"):
         if comparison[f"unpaired_{side}"]:
             unpaired = comparison[f"unpaired_{side}"]
