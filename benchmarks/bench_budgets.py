@@ -107,8 +107,9 @@ def index(
         key = (str(run["method"]), str(run["env_id"]), int(run["seed"]))
         if key in out:
             raise ValueError(
-                f"{folder}: two successful results of {key}; pair folders with one result "
-                "per method, env and seed (e.g. one scenario piece per folder)."
+                f"{folder}: two successful results of {key} that are not pieces of one job "
+                "(different settings or constraints); pair folders with one constraint per "
+                "method, env and seed."
             )
         out[key] = dict(run)
     return out
@@ -118,6 +119,18 @@ def _shared(a: Mapping[str, Any], b: Mapping[str, Any]) -> list[str] | None:
     """The scenarios both results evaluate (``None``, each its own, when they share none)."""
     shared = sorted(set(a["scenarios"]) & set(b["scenarios"]))
     return shared or None
+
+
+def _pair(key: Key, a: Mapping[str, Any], b: Mapping[str, Any]) -> dict[str, Any]:
+    shared = _shared(a, b)
+    method, env_id, seed = key
+    return {
+        "method": method,
+        "env_id": env_id,
+        "seed": seed,
+        "a": summary(a, shared),
+        "b": summary(b, shared),
+    }
 
 
 def compare(
@@ -131,17 +144,7 @@ def compare(
     return {
         "a": str(a),
         "b": str(b),
-        "pairs": [
-            {
-                "method": m,
-                "env_id": e,
-                "seed": s,
-                "a": summary(runs_a[k], _shared(runs_a[k], runs_b[k])),
-                "b": summary(runs_b[k], _shared(runs_a[k], runs_b[k])),
-            }
-            for k in paired
-            for m, e, s in [k]
-        ],
+        "pairs": [_pair(k, runs_a[k], runs_b[k]) for k in paired],
         "unpaired_a": [list(k) for k in sorted(set(runs_a) - set(runs_b))],
         "unpaired_b": [list(k) for k in sorted(set(runs_b) - set(runs_a))],
     }
