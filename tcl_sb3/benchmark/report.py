@@ -380,6 +380,41 @@ def _scenario_kwargs(results: Results, env_id: str, scenario: str) -> dict[str, 
         return {}
 
 
+def margin_over_next_best(
+    results: Results, env_id: str, scenario: str, method: str = "tcl"
+) -> tuple[float, tuple[str, ...]] | None:
+    """A method's mean task success minus the best other learned method's, in one scenario.
+
+    The paper's "up to 72 points above the next best method" (Fig. eval) compares TCL with
+    the baselines, so the references (the expert, SACLag on the true cost) do not compete.
+    Each mean is over that method's own seeds.
+
+    Args:
+        results: The results.
+        env_id: The env.
+        scenario: The test scenario.
+        method: The method whose margin is taken.
+
+    Returns:
+        ``(margin, next_best_methods)`` with the margin as a rate difference (``0.25`` is 25
+        points) and every method tied at the best mean, in the paper's order; ``None`` when
+        the method or every other learned method has no result in that scenario.
+    """
+    own = results.scenario_stat(method, env_id, scenario, "task_success_rate")
+    if own.n == 0:
+        return None
+    others = [
+        (results.scenario_stat(m, env_id, scenario, "task_success_rate").mean, m)
+        for m in results.methods
+        if m != method and m not in REFERENCE_METHODS
+    ]
+    others = [(mean, m) for mean, m in others if math.isfinite(mean)]
+    if not others:
+        return None
+    best_mean = max(mean for mean, _ in others)
+    return own.mean - best_mean, tuple(m for mean, m in others if mean == best_mean)
+
+
 # ---------------------------------------------------------------------- markdown
 def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
     lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
@@ -442,6 +477,32 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
                 ]
             )
         lines += [*_table(header, rows), ""]
+        margins = [margin_over_next_best(results, tray, name) for name, _, _ in cells]
+        if any(margins):
+            rivals = [
+                method_label(m)
+                for m in results.methods
+                if m != "tcl" and m not in REFERENCE_METHODS and results.select(m, tray)
+            ]
+            lines.append(
+                "TCL's margin over the next best learned method, in points of task success "
+                "(means over each method's seeds; the references do not compete; compared "
+                f"with {', '.join(rivals)}):"
+            )
+            lines.append("")
+            margin_row = [
+                "-"
+                if mg is None
+                else f"{100 * mg[0]:+.1f} ({', '.join(method_label(m) for m in mg[1])})"
+                for mg in margins
+            ]
+            lines += [
+                *_table(
+                    ["", *(f"{obj} / {cond}" for _, obj, cond in cells)],
+                    [["TCL - next best", *margin_row]],
+                ),
+                "",
+            ]
         if "task_success" in figures:
             lines += [f"![Task success]({figures['task_success'].as_posix()})", ""]
 
