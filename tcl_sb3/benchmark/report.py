@@ -4,8 +4,9 @@
 
 * ``report.md``: the paper's tables with mean ± standard deviation over seeds and the
   number of failed seeds: task success per object x start-goal condition (TrayCarry,
-  paper Fig. eval), goal completion and violation per env (Fig. comparison-violation),
-  the decomposition correlations (Fig. corr), every scenario, the runs and the failures;
+  paper Fig. eval) with TCL's margin over the next best learned method, goal completion
+  and violation per env (Fig. comparison-violation), the decomposition correlations (Fig.
+  corr), every scenario, the runs and the failures;
 * ``results.csv`` (one row per job and scenario) and ``correlations.csv`` (one per job);
 * ``figures/task_success.png``, ``figures/goal_violation.png``,
   ``figures/correlations.png`` and ``figures/trajectories.png`` (paths of each method's
