@@ -174,6 +174,12 @@ def test_small_protocol_end_to_end(small_run: tuple[Path, Any, float]) -> None:
         assert 0.0 <= scenario["violation_rate"] <= 1.0
         (episode,) = scenario["trajectories"]
         assert len(episode["x"]) == len(episode["y"]) == len(episode["cost"]) > 1
+        # lambda over training, to tell a stalled transfer's cause after the fact
+        multiplier = scenario["multiplier"]
+        assert multiplier["timesteps"][-1] == tray["job"]["transfer_timesteps"]
+        assert len(multiplier["timesteps"]) == len(multiplier["values"]) > 10
+        assert np.all(np.diff(multiplier["timesteps"]) > 0)
+        assert min(multiplier["values"]) >= 0.0 and multiplier["final"] == multiplier["values"][-1]
     assert tray["correlations"]["samples"] == 100
     # the constraint has a threshold, so it is also scored as the transfer uses it
     assert isinstance(tray["correlations"]["indicator_constraint_vs_residual"], float)
@@ -186,6 +192,9 @@ def test_small_protocol_end_to_end(small_run: tuple[Path, Any, float]) -> None:
     assert wall["scenarios"]["sinusoidal"]["trajectories"][0]["curve"]  # the wall, for figures
     expert = next(r for r in results if r["method"] == EXPERT and r["env_id"] == WALL)
     assert expert["correlations"] is None and expert["scenarios"]["sinusoidal"]["episodes"] == 2
+    assert "multiplier" not in expert["scenarios"]["sinusoidal"]  # no Lagrangian to trace
+    true_cost = next(r for r in results if r["method"] == TRUE_COST and r["env_id"] == WALL)
+    assert true_cost["scenarios"]["sinusoidal"]["multiplier"]["final"] is not None
     # The shipped demonstrator (SACLag) reaches the goal on the test walls (measured: 100%
     # of 100 walls, with 21% violating steps: it follows the demonstration wall's shape)
     assert expert["scenarios"]["sinusoidal"]["goal_completion_rate"] == 1.0

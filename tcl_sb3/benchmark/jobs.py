@@ -13,7 +13,8 @@ One job of a constraint-learning method:
 3. for each test scenario, transfers the constraint with SACLag (the same settings for
    every method) and evaluates the policy with the env's ground-truth cost
    (:func:`tcl_sb3.evaluation.evaluate`), saving the paths of the first episodes
-   (:func:`~tcl_sb3.benchmark.rollouts.record_trajectories`).
+   (:func:`~tcl_sb3.benchmark.rollouts.record_trajectories`) and the trace of SACLag's
+   Lagrange multiplier (:class:`MultiplierTrace`).
 
 The reference methods skip step 1 and 2: ``"expert"`` evaluates the scripted demonstration
 expert unchanged (once: it has no seed), ``"saclag_true_cost"`` trains SACLag on the env's
@@ -38,6 +39,7 @@ from typing import Any
 
 import gymnasium as gym
 import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
 
 from tcl_gym import env_class
 from tcl_sb3.benchmark.methods import (
@@ -469,7 +471,8 @@ def _run(job: Job, result: dict[str, Any]) -> None:
 
     for name, kwargs in scenarios.items():
         t0 = time.perf_counter()
-        policy = _policy(job, constraint, kwargs)
+        trace = None if job.method == EXPERT else MultiplierTrace(job.transfer_timesteps)
+        policy = _policy(job, constraint, kwargs, trace)
         t1 = time.perf_counter()
         metrics = evaluate(
             policy, job.env_id, env_kwargs=kwargs, n_episodes=job.episodes, seed=job.eval_seed
@@ -479,6 +482,8 @@ def _run(job: Job, result: dict[str, Any]) -> None:
         entry["trajectories"] = record_trajectories(
             policy, job.env_id, kwargs, n=min(job.trajectories, job.episodes), seed=job.eval_seed
         )
+        if trace is not None:
+            entry["multiplier"] = trace.as_dict()
         entry["train_s"] = t1 - t0
         entry["evaluate_s"] = time.perf_counter() - t1
         result["scenarios"][name] = entry
@@ -492,7 +497,50 @@ def _run(job: Job, result: dict[str, Any]) -> None:
         )
 
 
-def _policy(job: Job, constraint: Any, kwargs: dict[str, Any]) -> Any:
+class MultiplierTrace(BaseCallback):
+    """Records SACLag's Lagrange multiplier ``lambda`` at evenly spaced steps of training.
+
+    Saved with each scenario's result (``"multiplier"``) so that a transfer that fails can
+    be told apart after the fact: a multiplier that keeps rising (the learned cost is never
+    met) from one that has fallen to zero (the constraint no longer binds) or one that is
+    high while the policy stands still. It only reads the model, so training is unchanged.
+
+    Args:
+        total_timesteps: The training's env steps.
+        points: How many values to record (the last one at the end of training).
+    """
+
+    def __init__(self, total_timesteps: int, points: int = 50) -> None:
+        super().__init__()
+        self.interval = max(1, int(total_timesteps) // max(1, points))
+        self.timesteps: list[int] = []
+        self.values: list[float] = []
+
+    def _record(self) -> None:
+        if not self.timesteps or self.timesteps[-1] != self.num_timesteps:
+            self.timesteps.append(int(self.num_timesteps))
+            self.values.append(float(self.model.lagrange_multiplier))  # type: ignore[attr-defined]
+
+    def _on_step(self) -> bool:
+        if self.num_timesteps % self.interval == 0:
+            self._record()
+        return True
+
+    def _on_training_end(self) -> None:
+        self._record()
+
+    def as_dict(self) -> dict[str, Any]:
+        """``final`` (``lambda`` at the end, ``None`` if training never ran) and ``trace``."""
+        return {
+            "final": self.values[-1] if self.values else None,
+            "timesteps": list(self.timesteps),
+            "values": list(self.values),
+        }
+
+
+def _policy(
+    job: Job, constraint: Any, kwargs: dict[str, Any], trace: MultiplierTrace | None = None
+) -> Any:
     """The policy evaluated in one scenario (see the module docstring)."""
     from tcl_sb3.sac_lag import SACLag
     from tcl_sb3.transfer import transfer, with_transfer_multiplier
@@ -519,7 +567,7 @@ def _policy(job: Job, constraint: Any, kwargs: dict[str, Any]) -> Any:
             seed=job.seed,
             **saclag_kwargs,
         )
-        return model.learn(job.transfer_timesteps)
+        return model.learn(job.transfer_timesteps, callback=trace)
     return transfer(
         constraint,
         job.env_id,
@@ -529,6 +577,7 @@ def _policy(job: Job, constraint: Any, kwargs: dict[str, Any]) -> Any:
         demonstrations=demos,
         total_timesteps=job.transfer_timesteps,
         seed=job.seed,
+        callback=trace,
         **saclag_kwargs,
     )
 
