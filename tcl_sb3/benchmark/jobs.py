@@ -530,7 +530,7 @@ class MultiplierTrace(BaseCallback):
         self._record()
 
     def as_dict(self) -> dict[str, Any]:
-        """``final`` (``lambda`` at the end, ``None`` if training never ran) and ``trace``."""
+        """``final`` (the last ``lambda``, ``None`` if none), ``timesteps`` and ``values``."""
         return {
             "final": self.values[-1] if self.values else None,
             "timesteps": list(self.timesteps),
