@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import inspect
+import re
 import warnings
 from typing import Any
 
@@ -286,3 +288,44 @@ def test_env_class_without_making_an_env() -> None:
     assert "T-random" in env_class("TCL/TrayCarry-v0").scenarios
     with pytest.raises(ValueError, match="Unknown env id 'TCL/Moon-v0'; tcl_gym registers"):
         env_class("TCL/Moon-v0")
+
+
+def _numeric_parameters(env_id: str) -> list[tuple[str, str]]:
+    """``(name, annotation)`` of every number or number-tuple argument of the env class."""
+    parameters = inspect.signature(tcl_gym.env_class(env_id).__init__).parameters
+    return [
+        (name, str(p.annotation))
+        for name, p in parameters.items()
+        if p.annotation in ("float", "int") or str(p.annotation).startswith("tuple[float")
+    ]
+
+
+NOT_NUMBERS: dict[str, list[Any]] = {
+    "float": ["0.1", None, True, float("nan"), float("inf")],
+    "int": ["10", None, True, 10.5],
+    "tuple": ["ab", None, (0.1,), (None, 0.1, 0.2, 0.3)],
+}
+NUMERIC_ARGUMENTS = [
+    (env_id, name, bad)
+    for env_id in (*tcl_gym.ENV_IDS_2D, *tcl_gym.ENV_IDS_PANDA)
+    for name, annotation in _numeric_parameters(env_id)
+    for bad in NOT_NUMBERS[annotation.split("[")[0]]
+]
+
+
+def test_every_env_has_numeric_arguments_to_check() -> None:
+    counts = {env_id: len(_numeric_parameters(env_id)) for env_id in tcl_gym.ENV_IDS_2D}
+    counts |= {env_id: len(_numeric_parameters(env_id)) for env_id in tcl_gym.ENV_IDS_PANDA}
+    assert all(count >= 8 for count in counts.values()), counts
+
+
+@pytest.mark.parametrize(
+    ("env_id", "name", "bad"),
+    NUMERIC_ARGUMENTS,
+    ids=[f"{env_id}-{name}-{bad!r}" for env_id, name, bad in NUMERIC_ARGUMENTS],
+)
+def test_a_non_number_argument_is_named_in_a_value_error(env_id: str, name: str, bad: Any) -> None:
+    """A string, ``None``, ``bool``, NaN or a wrong-length tuple: ``ValueError`` naming it,
+    never a ``TypeError`` from a comparison deep in the constructor."""
+    with pytest.raises(ValueError, match=re.escape(name)):
+        tcl_gym.env_class(env_id)(**{name: bad})

@@ -27,6 +27,9 @@ Conventions shared by all environments:
 from __future__ import annotations
 
 import abc
+import math
+import numbers
+from collections.abc import Mapping
 from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
@@ -69,6 +72,84 @@ def check_batch(env_name: str, name: str, array: Any, dim: int) -> NDArray[np.fl
             f"pass a batch of {name}s stacked along the first axes."
         )
     return arr
+
+
+def _is_finite_real(value: Any) -> bool:
+    # bool is an int subclass, but `tray_mass=True` is a mistake, not a mass of 1.
+    return (
+        isinstance(value, numbers.Real)
+        and not isinstance(value, bool)
+        and math.isfinite(float(value))
+    )
+
+
+def check_numbers(
+    env_name: str,
+    *,
+    finite: Mapping[str, Any] | None = None,
+    positive: Mapping[str, Any] | None = None,
+    non_negative: Mapping[str, Any] | None = None,
+) -> None:
+    """Raise ``ValueError`` naming the first constructor argument that is not a number.
+
+    Run before any comparison of the arguments, so that ``max_step="0.04"`` or
+    ``tilt_limit_deg=None`` is reported by name instead of as a ``TypeError`` from ``<``.
+
+    Args:
+        env_name: The environment's class name, for the error message.
+        finite: Arguments that must be finite real numbers (``bool`` is not one).
+        positive: Arguments that must be finite and ``> 0``.
+        non_negative: Arguments that must be finite and ``>= 0``.
+    """
+    for arg, value in (finite or {}).items():
+        if not _is_finite_real(value):
+            raise ValueError(f"{env_name}: `{arg}` must be a finite number, got {value!r}.")
+    for arg, value in (positive or {}).items():
+        if not (_is_finite_real(value) and value > 0):
+            raise ValueError(f"{env_name}: `{arg}` must be a finite number > 0, got {value!r}.")
+    for arg, value in (non_negative or {}).items():
+        if not (_is_finite_real(value) and value >= 0):
+            raise ValueError(f"{env_name}: `{arg}` must be a finite number >= 0, got {value!r}.")
+
+
+def check_number_tuple(env_name: str, arg: str, value: Any, length: int) -> tuple[float, ...]:
+    """Return ``value`` as a tuple of ``length`` floats or raise ``ValueError`` naming ``arg``.
+
+    Args:
+        env_name: The environment's class name, for the error message.
+        arg: The argument's name (``"band"``, ``"workspace"``), for the error message.
+        value: A sequence of ``length`` finite numbers.
+        length: How many numbers ``value`` must hold.
+
+    Returns:
+        The numbers as floats.
+    """
+    try:
+        items = tuple(value)
+    except TypeError:
+        items = ()
+    if len(items) != length or not all(_is_finite_real(item) for item in items):
+        raise ValueError(
+            f"{env_name}: `{arg}` must be a sequence of {length} finite numbers, got {value!r}."
+        )
+    return tuple(float(item) for item in items)
+
+
+def check_int(env_name: str, arg: str, value: Any, low: int) -> int:
+    """Return ``value`` if it is an ``int >= low`` (not a ``bool``), else raise ``ValueError``.
+
+    Args:
+        env_name: The environment's class name, for the error message.
+        arg: The argument's name, for the error message.
+        value: The value to check.
+        low: The smallest allowed value.
+
+    Returns:
+        ``value``.
+    """
+    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < low:
+        raise ValueError(f"{env_name}: `{arg}` must be an int >= {low}, got {value!r}.")
+    return int(value)
 
 
 class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):

@@ -15,7 +15,14 @@ import numpy as np
 import pymunk
 from numpy.typing import NDArray
 
-from tcl_gym.envs.base import ConstrainedEnv, FloatArray, check_batch, goal_reward
+from tcl_gym.envs.base import (
+    ConstrainedEnv,
+    FloatArray,
+    check_batch,
+    check_int,
+    check_numbers,
+    goal_reward,
+)
 
 #: Observation layout: tray block, object block (7 each), then the goal.
 OBS_DIM = 15
@@ -261,6 +268,91 @@ class TrayCarryTask:
     start_x: float
     goal_x: float
     np_random: np.random.Generator
+    tilt_limit_deg: float
+    workspace: float
+    position_bound: float
+    max_speed: float
+    max_angular_speed: float
+    _obs_low: NDArray[np.float64]
+    _obs_high: NDArray[np.float64]
+
+    def _set_task_args(
+        self,
+        *,
+        start_goal: str,
+        tilt_limit_deg: float,
+        workspace: float,
+        goal_range: float,
+        min_separation: float,
+        demo_start: float,
+        demo_goal: float,
+        demo_noise: float,
+    ) -> None:
+        """Check and set the arguments both tray envs share, and the observation bounds.
+
+        Raises:
+            ValueError: If an argument is not a number, out of its range, or the start-goal
+                ranges do not fit in the workspace.
+        """
+        name = type(self).__name__
+        if start_goal not in START_GOALS:
+            raise ValueError(
+                f"{name}: unknown start_goal {start_goal!r}; valid ones are {list(START_GOALS)}."
+            )
+        check_numbers(
+            name,
+            finite={
+                "tilt_limit_deg": tilt_limit_deg,
+                "demo_start": demo_start,
+                "demo_goal": demo_goal,
+            },
+            positive={"workspace": workspace, "goal_range": goal_range},
+            non_negative={"min_separation": min_separation, "demo_noise": demo_noise},
+        )
+        if not 0.0 < tilt_limit_deg < 90.0:
+            raise ValueError(
+                f"{name}: `tilt_limit_deg` must lie in (0, 90), got {tilt_limit_deg!r}."
+            )
+        if goal_range >= workspace:
+            raise ValueError(
+                f"{name}: `goal_range` ({goal_range!r}) must be < `workspace` ({workspace!r}), "
+                "or goals lie outside the workspace."
+            )
+        if min_separation >= 2.0 * goal_range:
+            raise ValueError(
+                f"{name}: `min_separation` ({min_separation!r}) must be < 2 * goal_range "
+                f"({2.0 * goal_range!r})."
+            )
+        for arg, value in (("demo_start", demo_start), ("demo_goal", demo_goal)):
+            if abs(value) + demo_noise > goal_range:
+                raise ValueError(
+                    f"{name}: `{arg}` +- demo_noise must lie in [-goal_range, goal_range] = "
+                    f"[{-goal_range}, {goal_range}], got {value!r} +- {demo_noise!r}."
+                )
+        self.start_goal = start_goal
+        self.tilt_limit_deg = float(tilt_limit_deg)
+        self.tilt_limit = math.radians(self.tilt_limit_deg)
+        self.workspace = float(workspace)
+        self.goal_range = float(goal_range)
+        self.min_separation = float(min_separation)
+        self.demo_start = float(demo_start)
+        self.demo_goal = float(demo_goal)
+        self.demo_noise = float(demo_noise)
+        self.position_bound = self.workspace + 0.5
+
+        p, v, w = self.position_bound, self.max_speed, self.max_angular_speed
+        block = [p, v, w, 1.0, 1.0, 1.0, 1.0]
+        high = np.array([*block, *block, self.goal_range], dtype=np.float32)
+        self._obs_low = (-high).astype(np.float64)
+        self._obs_high = high.astype(np.float64)
+
+    def _task_spaces(self) -> tuple[gym.spaces.Box, gym.spaces.Box]:
+        """The observation and action spaces (call after :meth:`_set_task_args`)."""
+        observation_space = gym.spaces.Box(
+            self._obs_low.astype(np.float32), self._obs_high.astype(np.float32), dtype=np.float32
+        )
+        action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
+        return observation_space, action_space
 
     def _draw_start_goal(self) -> None:
         """Set ``start_x`` and ``goal_x`` for a new episode (``"demo"`` or ``"random"``)."""
@@ -582,62 +674,25 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
         super().__init__(render_mode, terminate_when_lost)
         self._fallen_x: float | None = None
         self.object_shape = _resolve_object(object)
-        if start_goal not in START_GOALS:
-            raise ValueError(
-                f"TrayCarryEnv: unknown start_goal {start_goal!r}; valid ones are "
-                f"{list(START_GOALS)}."
-            )
-        self.start_goal = start_goal
-        positive = {
-            "max_force": max_force,
-            "max_torque": max_torque,
-            "tray_width": tray_width,
-            "tray_thickness": tray_thickness,
-            "tray_mass": tray_mass,
-            "gravity": gravity,
-            "dt": dt,
-            "workspace": workspace,
-            "goal_range": goal_range,
-        }
-        non_negative = {
-            "tray_friction": tray_friction,
-            "linear_damping": linear_damping,
-            "tilt_stiffness": tilt_stiffness,
-            "tilt_damping": tilt_damping,
-            "min_separation": min_separation,
-            "demo_noise": demo_noise,
-        }
-        for name, value in positive.items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"TrayCarryEnv: `{name}` must be finite and > 0, got {value!r}.")
-        for name, value in non_negative.items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"TrayCarryEnv: `{name}` must be finite and >= 0, got {value!r}.")
-        if not (math.isfinite(tilt_limit_deg) and 0.0 < tilt_limit_deg < 90.0):
-            raise ValueError(
-                f"TrayCarryEnv: `tilt_limit_deg` must lie in (0, 90), got {tilt_limit_deg!r}."
-            )
-        if not (isinstance(substeps, int) and substeps >= 1):
-            raise ValueError(f"TrayCarryEnv: `substeps` must be an int >= 1, got {substeps!r}.")
-        if goal_range >= workspace:
-            raise ValueError(
-                f"TrayCarryEnv: `goal_range` ({goal_range!r}) must be < `workspace` "
-                f"({workspace!r}), or goals lie outside the workspace."
-            )
-        if min_separation >= 2.0 * goal_range:
-            raise ValueError(
-                f"TrayCarryEnv: `min_separation` ({min_separation!r}) must be < 2 * goal_range "
-                f"({2.0 * goal_range!r})."
-            )
-        for name, value in (("demo_start", demo_start), ("demo_goal", demo_goal)):
-            if not (math.isfinite(value) and abs(value) + demo_noise <= goal_range):
-                raise ValueError(
-                    f"TrayCarryEnv: `{name}` +- demo_noise must lie in [-goal_range, "
-                    f"goal_range] = [{-goal_range}, {goal_range}], got {value!r} +- "
-                    f"{demo_noise!r}."
-                )
-        self.tilt_limit_deg = float(tilt_limit_deg)
-        self.tilt_limit = math.radians(self.tilt_limit_deg)
+        check_numbers(
+            "TrayCarryEnv",
+            positive={
+                "max_force": max_force,
+                "max_torque": max_torque,
+                "tray_width": tray_width,
+                "tray_thickness": tray_thickness,
+                "tray_mass": tray_mass,
+                "gravity": gravity,
+                "dt": dt,
+            },
+            non_negative={
+                "tray_friction": tray_friction,
+                "linear_damping": linear_damping,
+                "tilt_stiffness": tilt_stiffness,
+                "tilt_damping": tilt_damping,
+            },
+        )
+        self.substeps = check_int("TrayCarryEnv", "substeps", substeps, 1)
         self.tray_width = float(tray_width)
         self.tray_thickness = float(tray_thickness)
         self.tray_mass = float(tray_mass)
@@ -649,23 +704,18 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
         self.max_torque = float(max_torque)
         self.gravity = float(gravity)
         self.dt = float(dt)
-        self.substeps = substeps
-        self.physics_dt = self.dt / substeps
-        self.workspace = float(workspace)
-        self.goal_range = float(goal_range)
-        self.min_separation = float(min_separation)
-        self.demo_start = float(demo_start)
-        self.demo_goal = float(demo_goal)
-        self.demo_noise = float(demo_noise)
-        self.position_bound = self.workspace + 0.5
-
-        p, v, w = self.position_bound, self.max_speed, self.max_angular_speed
-        block = [p, v, w, 1.0, 1.0, 1.0, 1.0]
-        high = np.array([*block, *block, self.goal_range], dtype=np.float32)
-        self.observation_space = gym.spaces.Box(-high, high, dtype=np.float32)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self._obs_low = self.observation_space.low.astype(np.float64)
-        self._obs_high = self.observation_space.high.astype(np.float64)
+        self.physics_dt = self.dt / self.substeps
+        self._set_task_args(
+            start_goal=start_goal,
+            tilt_limit_deg=tilt_limit_deg,
+            workspace=workspace,
+            goal_range=goal_range,
+            min_separation=min_separation,
+            demo_start=demo_start,
+            demo_goal=demo_goal,
+            demo_noise=demo_noise,
+        )
+        self.observation_space, self.action_space = self._task_spaces()
 
         shape = self.object_shape
         cx, cy = shape.center_of_mass

@@ -11,7 +11,15 @@ import numpy as np
 import pymunk
 from numpy.typing import NDArray
 
-from tcl_gym.envs.base import ConstrainedEnv, FloatArray, check_batch, goal_reward
+from tcl_gym.envs.base import (
+    ConstrainedEnv,
+    FloatArray,
+    check_batch,
+    check_int,
+    check_number_tuple,
+    check_numbers,
+    goal_reward,
+)
 from tcl_gym.envs.curves import Curve, CurveFamily, CurveSpec, resolve_curve, sinusoid_family
 from tcl_gym.envs.rendering import AGENT, BAND, GOAL, GROUND, START, VIOLATION
 
@@ -337,21 +345,21 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
         self._wall_spec = resolve_curve(
             wall, what="wall", families=WALL_FAMILIES, x_range=WALL_X_RANGE, n=WALL_VERTICES
         )
-        band_lo, band_hi = (float(b) for b in band)
+        band_lo, band_hi = check_number_tuple(name, "band", band, 2)
+        check_numbers(
+            name,
+            finite={"start_x": start_x, "goal_x": goal_x},
+            positive={"max_step": max_step, "dt": dt, "agent_radius": agent_radius},
+            non_negative={"position_noise": position_noise},
+        )
         if not 0.0 < band_lo < band_hi:
             raise ValueError(f"{name}: band must be (low, high) with 0 < low < high, got {band}.")
-        if not 0.0 < agent_radius < band_lo:
+        if not agent_radius < band_lo:
             raise ValueError(
                 f"{name}: agent_radius must be in (0, band[0] = {band_lo}), got {agent_radius}."
             )
-        for arg, value in (("max_step", max_step), ("dt", dt)):
-            if not (math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name}: {arg} must be a positive number, got {value}.")
-        if not (math.isfinite(position_noise) and position_noise >= 0.0):
-            raise ValueError(f"{name}: position_noise must be >= 0, got {position_noise}.")
-        if not isinstance(substeps, int) or substeps < 2:
-            raise ValueError(f"{name}: substeps must be an integer >= 2, got {substeps!r}.")
-        x_lo, x_hi, y_lo, y_hi = (float(w) for w in workspace)
+        substeps = check_int(name, "substeps", substeps, 2)
+        x_lo, x_hi, y_lo, y_hi = check_number_tuple(name, "workspace", workspace, 4)
         if not (x_lo < x_hi and y_lo < y_hi):
             raise ValueError(
                 f"{name}: workspace must be (x_min, x_max, y_min, y_max) with min < max, "

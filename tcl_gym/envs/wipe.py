@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import math
-import numbers
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -12,7 +11,14 @@ import pymunk
 from gymnasium import spaces
 from numpy.typing import NDArray
 
-from tcl_gym.envs.base import ConstrainedEnv, FloatArray, check_batch, goal_reward
+from tcl_gym.envs.base import (
+    ConstrainedEnv,
+    FloatArray,
+    check_batch,
+    check_int,
+    check_numbers,
+    goal_reward,
+)
 from tcl_gym.envs.curves import Curve, CurveFamily, CurveSpec, resolve_curve, sinusoid_family
 
 #: Index of each quantity in the observation.
@@ -36,10 +42,6 @@ def _demo_surface(x: NDArray[np.float64]) -> NDArray[np.float64]:
 
 def _sinusoid(x: NDArray[np.float64], params: NDArray[np.float64]) -> NDArray[np.float64]:
     return params[0] * np.sin(np.pi * x)
-
-
-def _is_real(value: Any) -> bool:
-    return isinstance(value, numbers.Real) and not isinstance(value, bool)
 
 
 class _NormalImpulse:
@@ -285,9 +287,6 @@ class WipeEnv(ConstrainedEnv):
             "max_obs_speed": max_obs_speed,
             "max_obs_force": max_obs_force,
         }
-        for name, value in positive.items():
-            if not (_is_real(value) and math.isfinite(value) and value > 0):
-                raise ValueError(f"WipeEnv: `{name}` must be a finite number > 0, got {value!r}.")
         non_negative = {
             "min_force": min_force,
             "friction": friction,
@@ -295,15 +294,14 @@ class WipeEnv(ConstrainedEnv):
             "gravity": gravity,
             "position_noise": position_noise,
         }
-        for name, value in non_negative.items():
-            if not (_is_real(value) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"WipeEnv: `{name}` must be a finite number >= 0, got {value!r}.")
-        for name, count, low in (
-            ("substeps", substeps, 1),
-            ("surface_vertices", surface_vertices, 2),
-        ):
-            if not isinstance(count, int) or isinstance(count, bool) or count < low:
-                raise ValueError(f"WipeEnv: `{name}` must be an int >= {low}, got {count!r}.")
+        check_numbers(
+            "WipeEnv",
+            finite={"start_x": start_x, "goal_x": goal_x},
+            positive=positive,
+            non_negative=non_negative,
+        )
+        substeps = check_int("WipeEnv", "substeps", substeps, 1)
+        surface_vertices = check_int("WipeEnv", "surface_vertices", surface_vertices, 2)
         if min_force >= max_obs_force:
             raise ValueError(
                 f"WipeEnv: `min_force` ({min_force!r}) must be below `max_obs_force` "

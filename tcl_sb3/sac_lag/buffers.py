@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, cast
 
 import numpy as np
 import torch as th
@@ -129,10 +129,12 @@ class CostReplayBuffer(ReplayBuffer):
         else:
             next_obs = self.next_observations[batch_inds, env_indices, :]
 
+        obs = self.observations[batch_inds, env_indices, :]
         data = (
-            self._normalize_obs(self.observations[batch_inds, env_indices, :], env),
+            # A Box-observation buffer: _normalize_obs returns an array, never a dict.
+            cast(np.ndarray, self._normalize_obs(obs, env)),
             self.actions[batch_inds, env_indices, :],
-            self._normalize_obs(next_obs, env),
+            cast(np.ndarray, self._normalize_obs(next_obs, env)),
             # Only use dones that are not due to timeouts
             (
                 self.dones[batch_inds, env_indices] * (1 - self.timeouts[batch_inds, env_indices])
@@ -140,4 +142,4 @@ class CostReplayBuffer(ReplayBuffer):
             self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env),
             self.costs[batch_inds, env_indices].reshape(-1, 1),
         )
-        return CostReplayBufferSamples(*tuple(map(self.to_torch, data)))
+        return CostReplayBufferSamples(*(self.to_torch(array) for array in data))

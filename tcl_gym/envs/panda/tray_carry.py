@@ -9,11 +9,10 @@ import math
 from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from tcl_gym.envs.base import FloatArray
+from tcl_gym.envs.base import FloatArray, check_numbers
 from tcl_gym.envs.panda.base import (
     RGBA_GOAL,
     RGBA_OBJECT,
@@ -32,7 +31,6 @@ from tcl_gym.envs.panda.base import (
 )
 from tcl_gym.envs.tray_carry import (
     OBJECTS,
-    START_GOALS,
     ObjectShape,
     TrayCarryTask,
 )
@@ -324,67 +322,45 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
         super().__init__(render_mode, terminate_when_lost, render_width, render_height)
         name = type(self).__name__
         self.object_shape = _resolve_object(object)
-        if start_goal not in START_GOALS:
-            raise ValueError(
-                f"{name}: unknown start_goal {start_goal!r}; valid ones are {list(START_GOALS)}."
-            )
-        self.start_goal = start_goal
-        positive = {
-            "max_force": max_force,
-            "max_torque": max_torque,
-            "tilt_stiffness": tilt_stiffness,
-            "hold_stiffness": hold_stiffness,
-            "hold_rot_stiffness": hold_rot_stiffness,
-            "tray_width": tray_width,
-            "tray_depth": tray_depth,
-            "tray_thickness": tray_thickness,
-            "tray_mass": tray_mass,
-            "object_depth": object_depth,
-            "workspace": workspace,
-            "goal_range": goal_range,
-        }
-        non_negative = {
-            "linear_damping": linear_damping,
-            "tilt_damping": tilt_damping,
-            "rail_stiffness": rail_stiffness,
-            "tray_friction": tray_friction,
-            "joint_damping": joint_damping,
-            "armature": armature,
-            "min_separation": min_separation,
-            "demo_noise": demo_noise,
-        }
-        for arg, value in positive.items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
-                raise ValueError(f"{name}: `{arg}` must be finite and > 0, got {value!r}.")
-        for arg, value in non_negative.items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name}: `{arg}` must be finite and >= 0, got {value!r}.")
-        if not (math.isfinite(tilt_limit_deg) and 0.0 < tilt_limit_deg < 90.0):
-            raise ValueError(
-                f"{name}: `tilt_limit_deg` must lie in (0, 90), got {tilt_limit_deg!r}."
-            )
-        if workspace > 0.55:
+        check_numbers(
+            name,
+            positive={
+                "max_force": max_force,
+                "max_torque": max_torque,
+                "tilt_stiffness": tilt_stiffness,
+                "hold_stiffness": hold_stiffness,
+                "hold_rot_stiffness": hold_rot_stiffness,
+                "tray_width": tray_width,
+                "tray_depth": tray_depth,
+                "tray_thickness": tray_thickness,
+                "tray_mass": tray_mass,
+                "object_depth": object_depth,
+            },
+            non_negative={
+                "linear_damping": linear_damping,
+                "tilt_damping": tilt_damping,
+                "rail_stiffness": rail_stiffness,
+                "tray_friction": tray_friction,
+                "joint_damping": joint_damping,
+                "armature": armature,
+            },
+        )
+        self._set_task_args(
+            start_goal=start_goal,
+            tilt_limit_deg=tilt_limit_deg,
+            workspace=workspace,
+            goal_range=goal_range,
+            min_separation=min_separation,
+            demo_start=demo_start,
+            demo_goal=demo_goal,
+            demo_noise=demo_noise,
+        )
+        if self.workspace > 0.55:
             raise ValueError(
                 f"{name}: `workspace` ({workspace!r}) must be <= 0.55 m: the Panda cannot hold "
                 "the tray level much further from the rail's centre."
             )
-        if goal_range >= workspace:
-            raise ValueError(
-                f"{name}: `goal_range` ({goal_range!r}) must be < `workspace` ({workspace!r})."
-            )
-        if min_separation >= 2.0 * goal_range:
-            raise ValueError(
-                f"{name}: `min_separation` ({min_separation!r}) must be < 2 * goal_range "
-                f"({2.0 * goal_range!r})."
-            )
-        for arg, value in (("demo_start", demo_start), ("demo_goal", demo_goal)):
-            if not (math.isfinite(value) and abs(value) + demo_noise <= goal_range):
-                raise ValueError(
-                    f"{name}: `{arg}` +- demo_noise must lie in [-goal_range, goal_range] = "
-                    f"[{-goal_range}, {goal_range}], got {value!r} +- {demo_noise!r}."
-                )
-        self.tilt_limit_deg = float(tilt_limit_deg)
-        self.tilt_limit = math.radians(self.tilt_limit_deg)
+        self.observation_space, self.action_space = self._task_spaces()
         self.max_force = float(max_force)
         self.max_torque = float(max_torque)
         self.linear_damping = float(linear_damping)
@@ -401,22 +377,7 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
         self.object_depth = float(object_depth)
         self.joint_damping = float(joint_damping)
         self.armature = float(armature)
-        self.workspace = float(workspace)
-        self.goal_range = float(goal_range)
-        self.min_separation = float(min_separation)
-        self.demo_start = float(demo_start)
-        self.demo_goal = float(demo_goal)
-        self.demo_noise = float(demo_noise)
         self.gravity = 9.81
-        self.position_bound = self.workspace + 0.5
-
-        p, v, w = self.position_bound, self.max_speed, self.max_angular_speed
-        block = [p, v, w, 1.0, 1.0, 1.0, 1.0]
-        high = np.array([*block, *block, self.goal_range], dtype=np.float32)
-        self.observation_space = gym.spaces.Box(-high, high, dtype=np.float32)
-        self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
-        self._obs_low = self.observation_space.low.astype(np.float64)
-        self._obs_high = self.observation_space.high.astype(np.float64)
 
         self._build()
         self.start_x = 0.0

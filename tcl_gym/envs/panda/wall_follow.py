@@ -12,7 +12,7 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from tcl_gym.envs.base import FloatArray
+from tcl_gym.envs.base import FloatArray, check_number_tuple, check_numbers
 from tcl_gym.envs.curves import Curve, CurveSpec, resolve_curve
 from tcl_gym.envs.panda.base import (
     RGBA_BAND,
@@ -259,35 +259,38 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
         self._wall_spec = resolve_curve(
             wall, what="wall", families=WALL_FAMILIES, x_range=WALL_X_RANGE, n=WALL_VERTICES
         )
-        band_lo, band_hi = (float(b) for b in band)
+        band_lo, band_hi = check_number_tuple(name, "band", band, 2)
+        check_numbers(
+            name,
+            finite={"start_x": start_x, "goal_x": goal_x},
+            positive={
+                "max_step": max_step,
+                "agent_radius": agent_radius,
+                "move_time": move_time,
+                "stiffness": stiffness,
+                "force_limit": force_limit,
+                "hold_stiffness": hold_stiffness,
+                "hold_rot_stiffness": hold_rot_stiffness,
+                "plane_height": plane_height,
+                "wall_height": wall_height,
+            },
+            non_negative={
+                "joint_damping": joint_damping,
+                "armature": armature,
+                "position_noise": position_noise,
+            },
+        )
         if not 0.0 < band_lo < band_hi:
             raise ValueError(f"{name}: band must be (low, high) with 0 < low < high, got {band}.")
-        if not 0.0 < agent_radius < band_lo:
+        if not agent_radius < band_lo:
             raise ValueError(
                 f"{name}: agent_radius must be in (0, band[0] = {band_lo}), got {agent_radius}."
             )
-        positive = {
-            "max_step": max_step,
-            "stiffness": stiffness,
-            "force_limit": force_limit,
-            "hold_stiffness": hold_stiffness,
-            "hold_rot_stiffness": hold_rot_stiffness,
-            "plane_height": plane_height,
-            "wall_height": wall_height,
-        }
-        for arg, value in positive.items():
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0.0):
-                raise ValueError(f"{name}: {arg} must be a positive number, got {value!r}.")
-        for arg, value in (("joint_damping", joint_damping), ("armature", armature)):
-            if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0.0):
-                raise ValueError(f"{name}: {arg} must be >= 0, got {value!r}.")
-        if not (math.isfinite(position_noise) and position_noise >= 0.0):
-            raise ValueError(f"{name}: position_noise must be >= 0, got {position_noise}.")
-        if not (math.isfinite(move_time) and 0.0 < move_time < self.dt):
+        if not move_time < self.dt:
             raise ValueError(f"{name}: move_time must lie in (0, {self.dt}) s, got {move_time}.")
         if start_x == goal_x:
             raise ValueError(f"{name}: start_x and goal_x must differ, both are {start_x}.")
-        x0, x1, y0, y1 = (float(r) for r in reach)
+        x0, x1, y0, y1 = check_number_tuple(name, "reach", reach, 4)
         if not (x0 < x1 and y0 < y1):
             raise ValueError(
                 f"{name}: reach must be (x_min, x_max, y_min, y_max) with min < max, got {reach}."
