@@ -27,6 +27,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
+from tcl_sb3.common.checks import check_non_negative, check_positive_ints, is_integer
 
 
 class Policy(Protocol):
@@ -115,10 +116,9 @@ def evaluate(
     Returns:
         The metrics, with per-episode arrays.
     """
-    if n_episodes < 1:
-        raise ValueError(f"n_episodes must be >= 1, got {n_episodes}.")
-    if n_envs < 1:
-        raise ValueError(f"n_envs must be >= 1, got {n_envs}.")
+    check_positive_ints(n_episodes=n_episodes, n_envs=n_envs)
+    if not is_integer(seed):
+        raise ValueError(f"`seed` must be an integer, got {seed!r}.")
     if isinstance(env_factory, str):
         env_id, kwargs = env_factory, dict(env_kwargs or {})
 
@@ -271,8 +271,12 @@ def decomposition_correlations(
     Returns:
         Pooled and per-scenario correlations.
     """
-    if n_scenarios < 1 or samples_per_scenario < 2:
-        raise ValueError("Need n_scenarios >= 1 and samples_per_scenario >= 2.")
+    check_positive_ints(n_scenarios=n_scenarios, samples_per_scenario=samples_per_scenario)
+    if samples_per_scenario < 2:  # a correlation within a scenario needs two samples
+        raise ValueError(f"`samples_per_scenario` must be >= 2, got {samples_per_scenario}.")
+    check_non_negative(action_noise=action_noise)
+    if not is_integer(seed):
+        raise ValueError(f"`seed` must be an integer, got {seed!r}.")
     env = gym.make(env_id, **dict(env_kwargs or {}))
     unwrapped: Any = env.unwrapped
     space = env.action_space

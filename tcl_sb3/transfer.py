@@ -30,6 +30,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.type_aliases import MaybeCallback
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids)
+from tcl_sb3.common.checks import check_fraction, check_positive_ints
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedFunction
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.sac_lag import SACLag
@@ -179,11 +180,10 @@ class RewardDecompositionWrapper(gym.Wrapper[Any, Any, Any, Any]):
         indicator_limit: float = 0.01,
     ) -> None:
         super().__init__(env)
-        constraint = _as_constraint(constraint)
         if cost_mode not in COST_MODES:
             raise ValueError(f"Unknown cost_mode {cost_mode!r}; valid ones are {COST_MODES}.")
-        if not 0.0 <= float(indicator_limit) <= 1.0:
-            raise ValueError(f"indicator_limit must be in [0, 1], got {indicator_limit}.")
+        check_fraction("indicator_limit", indicator_limit, include_one=True)
+        constraint = _as_constraint(constraint)
         obs_shape = env.observation_space.shape
         act_shape = env.action_space.shape
         if obs_shape != (constraint.observation_dim,) or act_shape != (constraint.action_dim,):
@@ -339,6 +339,7 @@ def transfer(
     Returns:
         The trained SACLag model (its env is the wrapped one).
     """
+    check_positive_ints(total_timesteps=total_timesteps, n_envs=n_envs)
     constraint = _as_constraint(constraint)
     kwargs = dict(env_kwargs or {})
 

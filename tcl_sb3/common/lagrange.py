@@ -34,15 +34,15 @@ from __future__ import annotations
 import math
 from typing import Literal
 
+from tcl_sb3.common.checks import check_non_negative
+
 LagrangeUpdate = Literal["gradient", "pid"]
 LAGRANGE_UPDATES: tuple[LagrangeUpdate, ...] = ("gradient", "pid")
 
 
 def _check_non_negative(name: str, value: float) -> float:
-    value = float(value)
-    if not math.isfinite(value) or value < 0.0:
-        raise ValueError(f"`{name}` must be a finite number >= 0, got {value!r}.")
-    return value
+    check_non_negative(**{name: value})
+    return float(value)
 
 
 class LagrangeMultiplier:

@@ -33,6 +33,7 @@ from stable_baselines3.common.utils import polyak_update, safe_mean
 from stable_baselines3.sac import SAC
 from torch.nn import functional as F
 
+from tcl_sb3.common.checks import check_fraction, check_positive_ints, is_finite_number
 from tcl_sb3.common.costs import costs_from_infos
 from tcl_sb3.common.io import write_sb3_atomic
 from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
@@ -221,12 +222,12 @@ class SACLag(SAC):
         _init_setup_model: bool = True,
     ) -> None:
         if cost_limit is not None:
-            cost_limit = float(cost_limit)
-            if not math.isfinite(cost_limit) or cost_limit < 0.0:
+            if not (is_finite_number(cost_limit) and cost_limit >= 0.0):
                 raise ValueError(
                     f"`cost_limit` must be a finite number >= 0, got {cost_limit}; "
                     "pass `cost_limit=None` to train without a constraint."
                 )
+            cost_limit = float(cost_limit)
         if cost_limit_type not in COST_LIMIT_TYPES:
             raise ValueError(
                 f"Unknown `cost_limit_type` {cost_limit_type!r}; valid ones are {COST_LIMIT_TYPES}."
@@ -236,18 +237,13 @@ class SACLag(SAC):
                 f"Unknown `cost_critic_reduction` {cost_critic_reduction!r}; "
                 f"valid ones are {COST_CRITIC_REDUCTIONS}."
             )
-        cost_gamma = gamma if cost_gamma is None else float(cost_gamma)
-        if not 0.0 <= cost_gamma <= 1.0:
-            raise ValueError(f"`cost_gamma` must be in [0, 1], got {cost_gamma}.")
-        for name, window in (
-            ("cost_window_steps", cost_window_steps),
-            ("cost_window_episodes", cost_window_episodes),
-        ):
-            if window < 1:
-                raise ValueError(f"`{name}` must be >= 1, got {window}.")
-        demonstration_ratio = float(demonstration_ratio)
-        if not 0.0 <= demonstration_ratio < 1.0:
-            raise ValueError(f"`demonstration_ratio` must be in [0, 1), got {demonstration_ratio}.")
+        cost_gamma = check_fraction(
+            "cost_gamma", gamma if cost_gamma is None else cost_gamma, include_one=True
+        )
+        check_positive_ints(
+            cost_window_steps=cost_window_steps, cost_window_episodes=cost_window_episodes
+        )
+        demonstration_ratio = check_fraction("demonstration_ratio", demonstration_ratio)
         if replay_buffer_class is None:
             replay_buffer_class = CostReplayBuffer
         elif not issubclass(replay_buffer_class, CostReplayBuffer):

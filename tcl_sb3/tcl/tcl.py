@@ -40,6 +40,16 @@ from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.common.vec_env import VecEnv
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids, so TCL("MlpPolicy", "TCL/...") works)
+from tcl_sb3.common.checks import (
+    check_fraction,
+    check_int_sequence,
+    check_non_negative,
+    check_optional_positive,
+    check_optional_positive_ints,
+    check_positive,
+    check_positive_ints,
+    is_integer,
+)
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
 from tcl_sb3.demonstrations import (
     Demonstrations,
@@ -285,7 +295,6 @@ class TCL(SACLag):
                 "rd_update_freq": rd_update_freq,
                 "rd_gradient_steps": rd_gradient_steps,
                 "rd_batch_size": rd_batch_size,
-                "reward_agent_window": 1 if reward_agent_window is None else reward_agent_window,
             },
             non_negative={
                 "reward_l2_coef": reward_l2_coef,
@@ -308,20 +317,31 @@ class TCL(SACLag):
                 "`constraint_obs_indices` are the inputs of r_c in reward_structure="
                 "'additive'; with 'residual' pass `reward_obs_indices` instead."
             )
-        if not 0.0 <= policy_demo_ratio < 1.0:
-            raise ValueError(f"`policy_demo_ratio` must be in [0, 1), got {policy_demo_ratio}.")
+        check_optional_positive_ints(reward_agent_window=reward_agent_window)
+        check_fraction("policy_demo_ratio", policy_demo_ratio)
+        check_optional_positive(rd_temperature=rd_temperature, rd_max_grad_norm=rd_max_grad_norm)
+        if not is_integer(rd_uniform_samples) or not is_integer(rd_policy_samples):
+            raise ValueError(
+                "`rd_uniform_samples` and `rd_policy_samples` must be integers >= 0, got "
+                f"{rd_uniform_samples!r} and {rd_policy_samples!r}."
+            )
+        sequences = {
+            name: None if value is None else check_int_sequence(name, value, minimum=minimum)
+            for name, value, minimum in (
+                ("task_feature_indices", task_feature_indices, 0),
+                ("constraint_obs_indices", constraint_obs_indices, 0),
+                ("reward_obs_indices", reward_obs_indices, 0),
+                ("task_reward_net_arch", task_reward_net_arch, 1),
+                ("reward_net_arch", reward_net_arch, 1),
+                ("task_critic_net_arch", task_critic_net_arch, 1),
+            )
+        }
         if kl_coef > 0.0 and rd_uniform_samples + rd_policy_samples < 2:
             raise ValueError(
                 "The KL term needs at least 2 sampled actions per state: raise "
                 f"`rd_uniform_samples` ({rd_uniform_samples}) or `rd_policy_samples` "
                 f"({rd_policy_samples})."
             )
-        if rd_temperature is not None and not (
-            math.isfinite(rd_temperature) and rd_temperature > 0.0
-        ):
-            raise ValueError(f"`rd_temperature` must be > 0 or None, got {rd_temperature}.")
-        if rd_max_grad_norm is not None and not rd_max_grad_norm > 0.0:
-            raise ValueError(f"`rd_max_grad_norm` must be > 0 or None, got {rd_max_grad_norm}.")
         # The id of the demonstrations shipped for the env, read before SB3 makes the env
         self._env_id: str | None = env if isinstance(env, str) else _env_id(env)
 
@@ -358,20 +378,14 @@ class TCL(SACLag):
         )
         self.demonstrations = demonstrations
         self.mirror_demonstrations = bool(mirror_demonstrations)
-        self.task_feature_indices = (
-            None if task_feature_indices is None else [int(i) for i in task_feature_indices]
-        )
+        self.task_feature_indices = sequences["task_feature_indices"]
         self.task_feature_transform: FeatureTransform | None = task_feature_transform
-        self.task_reward_net_arch = [int(s) for s in task_reward_net_arch]
+        self.task_reward_net_arch: list[int] = sequences["task_reward_net_arch"] or []
         self.reward_structure: RewardStructure = reward_structure
-        self.constraint_obs_indices = (
-            None if constraint_obs_indices is None else [int(i) for i in constraint_obs_indices]
-        )
+        self.constraint_obs_indices = sequences["constraint_obs_indices"]
         self.reward_inputs: RewardInputs = reward_inputs
-        self.reward_obs_indices = (
-            None if reward_obs_indices is None else [int(i) for i in reward_obs_indices]
-        )
-        self.reward_net_arch = [int(s) for s in reward_net_arch]
+        self.reward_obs_indices = sequences["reward_obs_indices"]
+        self.reward_net_arch: list[int] = sequences["reward_net_arch"] or []
         self.reward_activation = reward_activation
         self.reward_lr = float(reward_lr)
         self.reward_update_freq = reward_update_freq
@@ -380,9 +394,7 @@ class TCL(SACLag):
         self.reward_l2_coef = float(reward_l2_coef)
         self.reward_grad_penalty_coef = float(reward_grad_penalty_coef)
         self.reward_agent_window = reward_agent_window
-        self.task_critic_net_arch = (
-            None if task_critic_net_arch is None else [int(s) for s in task_critic_net_arch]
-        )
+        self.task_critic_net_arch = sequences["task_critic_net_arch"]
         self.rd_lr = float(rd_lr)
         self.rd_update_freq = rd_update_freq
         self.rd_gradient_steps = rd_gradient_steps
@@ -391,9 +403,9 @@ class TCL(SACLag):
         self.rd_policy_samples = int(rd_policy_samples)
         self.kl_coef = float(kl_coef)
         self.alpha_rd = float(alpha_rd)
-        self.rd_temperature = rd_temperature
+        self.rd_temperature = None if rd_temperature is None else float(rd_temperature)
         self.soft_task_critic = soft_task_critic
-        self.rd_max_grad_norm = rd_max_grad_norm
+        self.rd_max_grad_norm = None if rd_max_grad_norm is None else float(rd_max_grad_norm)
         self.debug_ground_truth_task_reward = debug_ground_truth_task_reward
         self._tcl_train_calls = 0
         self._last_tcl_stats: tuple[tuple[str, ...], th.Tensor] | None = None
@@ -1070,15 +1082,9 @@ def _check_hyperparameters(
             f"Unknown `reward_activation` {reward_activation!r}; valid ones are "
             f"{sorted(ACTIVATIONS)}."
         )
-    for name, value in positive_ints.items():
-        if int(value) != value or value < 1:
-            raise ValueError(f"`{name}` must be an integer >= 1, got {value!r}.")
-    for name, number in non_negative.items():
-        if not (math.isfinite(number) and number >= 0.0):
-            raise ValueError(f"`{name}` must be a finite number >= 0, got {number!r}.")
-    for name, number in positive.items():
-        if not (math.isfinite(number) and number > 0.0):
-            raise ValueError(f"`{name}` must be a finite number > 0, got {number!r}.")
+    check_positive_ints(**positive_ints)
+    check_non_negative(**non_negative)
+    check_positive(**positive)
 
 
 __all__ = ["REWARD_INPUTS", "REWARD_STRUCTURES", "TCL", "RewardInputs", "RewardStructure"]

@@ -28,6 +28,7 @@ from collections.abc import Sequence
 from typing import Any, ClassVar
 
 from tcl_sb3.baselines.common.adversarial import AdversarialConstraintLearner, RewardInputs
+from tcl_sb3.common.checks import check_int_sequence
 from tcl_sb3.tcl.reward_nets import MlpRewardNet, RewardNet
 
 
@@ -63,12 +64,9 @@ class AIRLConstraint(AdversarialConstraintLearner):
         potential_net_arch: Sequence[int] = (64, 64),
         **kwargs: Any,
     ) -> None:
-        sizes = [int(s) for s in potential_net_arch]
-        if any(s < 1 for s in sizes):
-            raise ValueError(
-                f"`potential_net_arch` must be positive sizes, got {potential_net_arch}."
-            )
-        self.potential_net_arch = sizes
+        self.potential_net_arch = check_int_sequence(
+            "potential_net_arch", potential_net_arch, minimum=1
+        )
         super().__init__(env, demonstrations, **kwargs)
 
     def _make_trainer(self, reward_net: Any, **kwargs: Any) -> Any:

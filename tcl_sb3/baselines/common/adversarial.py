@@ -40,7 +40,12 @@ from tcl_sb3.baselines.common.demonstrations import (
     env_id_of,
     resolve_demonstrations,
 )
-from tcl_sb3.baselines.common.learned_cost import check_positive, check_positive_ints
+from tcl_sb3.common.checks import (
+    check_int_sequence,
+    check_optional_positive_ints,
+    check_positive,
+    check_positive_ints,
+)
 from tcl_sb3.common.constraint import LearnedConstraint
 from tcl_sb3.common.io import write_sb3_atomic
 from tcl_sb3.demonstrations import Demonstrations
@@ -165,11 +170,14 @@ class AdversarialConstraintLearner:
             demo_batch_size=demo_batch_size,
             n_disc_updates_per_round=n_disc_updates_per_round,
             gen_train_timesteps=gen_train_timesteps,
-            gen_replay_buffer_capacity=(
-                1 if gen_replay_buffer_capacity is None else gen_replay_buffer_capacity
-            ),
         )
+        check_optional_positive_ints(gen_replay_buffer_capacity=gen_replay_buffer_capacity)
         check_positive(disc_lr=disc_lr)
+        if reward_obs_indices is not None:
+            reward_obs_indices = check_int_sequence(
+                "reward_obs_indices", reward_obs_indices, minimum=0
+            )
+        reward_net_arch = check_int_sequence("reward_net_arch", reward_net_arch, minimum=1)
         if gen_algo is not None and learner_kwargs:
             raise ValueError(
                 "`learner_kwargs` configure the default generator; pass one or the other."

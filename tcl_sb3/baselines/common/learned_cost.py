@@ -39,6 +39,13 @@ from tcl_sb3.baselines.common.demonstrations import (
     env_id_of,
     resolve_demonstrations,
 )
+from tcl_sb3.common.checks import (
+    check_finite,
+    check_int_sequence,
+    check_optional_positive_ints,
+    check_positive,
+    check_positive_ints,
+)
 from tcl_sb3.common.constraint import LearnedConstraint
 from tcl_sb3.common.costs import COST_KEY
 from tcl_sb3.demonstrations import Demonstrations
@@ -180,15 +187,20 @@ class LearnedCostSACLag(SACLag):
                 f"Unknown `constraint_activation` {constraint_activation!r}; valid ones are "
                 f"{sorted(ACTIVATIONS)}."
             )
+        check_finite(cost_limit=cost_limit)
         check_positive_ints(
             constraint_update_interval=constraint_update_interval,
             constraint_gradient_steps=constraint_gradient_steps,
             constraint_batch_size=constraint_batch_size,
-            constraint_agent_window=1
-            if constraint_agent_window is None
-            else constraint_agent_window,
         )
+        check_optional_positive_ints(constraint_agent_window=constraint_agent_window)
         check_positive(constraint_lr=constraint_lr)
+        obs_indices = (
+            None
+            if constraint_obs_indices is None
+            else check_int_sequence("constraint_obs_indices", constraint_obs_indices, minimum=0)
+        )
+        net_arch = check_int_sequence("constraint_net_arch", constraint_net_arch, minimum=1)
         # The id of the demonstrations shipped for the env, read before SB3 makes the env
         self._env_id: str | None = env_id_of(env)
         super().__init__(
@@ -198,10 +210,8 @@ class LearnedCostSACLag(SACLag):
         # _setup_model, then dropped for the arrays
         self.expert_demonstrations = demonstrations
         self.constraint_inputs: ConstraintInputs = constraint_inputs
-        self.constraint_obs_indices = (
-            None if constraint_obs_indices is None else [int(i) for i in constraint_obs_indices]
-        )
-        self.constraint_net_arch = [int(s) for s in constraint_net_arch]
+        self.constraint_obs_indices = obs_indices
+        self.constraint_net_arch = net_arch
         self.constraint_activation = constraint_activation
         self.constraint_lr = float(constraint_lr)
         self.constraint_update_interval = int(constraint_update_interval)
@@ -456,27 +466,6 @@ class LearnedCostSACLag(SACLag):
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
         state_dicts, saved_pytorch_variables = super()._get_torch_save_params()
         return [*state_dicts, "constraint_net", "constraint_optimizer"], saved_pytorch_variables
-
-
-def check_positive_ints(**values: int) -> None:
-    """Raise ``ValueError`` unless every value is an integer >= 1."""
-    for name, value in values.items():
-        if isinstance(value, bool) or int(value) != value or value < 1:
-            raise ValueError(f"`{name}` must be an integer >= 1, got {value!r}.")
-
-
-def check_positive(**values: float) -> None:
-    """Raise ``ValueError`` unless every value is a finite number > 0."""
-    for name, value in values.items():
-        if not (math.isfinite(value) and value > 0.0):
-            raise ValueError(f"`{name}` must be a finite number > 0, got {value!r}.")
-
-
-def check_non_negative(**values: float) -> None:
-    """Raise ``ValueError`` unless every value is a finite number >= 0."""
-    for name, value in values.items():
-        if not (math.isfinite(value) and value >= 0.0):
-            raise ValueError(f"`{name}` must be a finite number >= 0, got {value!r}.")
 
 
 __all__ = [

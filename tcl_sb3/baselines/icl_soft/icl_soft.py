@@ -35,11 +35,8 @@ import torch as th
 from stable_baselines3.common.type_aliases import GymEnv
 from torch.nn import functional as F
 
-from tcl_sb3.baselines.common.learned_cost import (
-    ConstraintInputs,
-    LearnedCostSACLag,
-    check_positive,
-)
+from tcl_sb3.baselines.common.learned_cost import ConstraintInputs, LearnedCostSACLag
+from tcl_sb3.common.checks import check_positive, is_finite_number
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.sac_lag import SACLagPolicy
 from tcl_sb3.tcl.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
@@ -109,7 +106,7 @@ class ICLSoft(LearnedCostSACLag):
                 f"cost); got cost_limit_type={saclag_kwargs['cost_limit_type']!r}. Divide a "
                 "per-episode budget by the episode length."
             )
-        if cost_limit is not None and not (0.0 < float(cost_limit) < 1.0):
+        if cost_limit is not None and not (is_finite_number(cost_limit) and 0 < cost_limit < 1):
             raise ValueError(
                 f"`cost_limit` (beta) must be in (0, 1) for a cost in (0, 1), got {cost_limit}."
             )

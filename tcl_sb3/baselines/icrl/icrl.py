@@ -47,12 +47,8 @@ import torch as th
 from stable_baselines3.common.type_aliases import GymEnv
 from torch.nn import functional as F
 
-from tcl_sb3.baselines.common.learned_cost import (
-    ConstraintInputs,
-    LearnedCostSACLag,
-    check_non_negative,
-    check_positive,
-)
+from tcl_sb3.baselines.common.learned_cost import ConstraintInputs, LearnedCostSACLag
+from tcl_sb3.common.checks import check_finite, check_fraction, check_positive_or_inf
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.sac_lag import SACLagPolicy
 from tcl_sb3.tcl.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
@@ -126,13 +122,10 @@ class ICRL(LearnedCostSACLag):
         _init_setup_model: bool = True,
         **saclag_kwargs: Any,
     ) -> None:
-        check_non_negative(regularizer_coef=regularizer_coef)
-        if regularizer_coef >= 1.0:
-            raise ValueError(
-                f"`regularizer_coef` (delta) must be in [0, 1), got {regularizer_coef}."
-            )
-        check_positive(max_forward_kl=max_forward_kl, max_reverse_kl=max_reverse_kl)
-        self.regularizer_coef = float(regularizer_coef)
+        check_finite(cost_limit=cost_limit)
+        # delta of the regulariser R (Eq. reg), in [0, 1)
+        self.regularizer_coef = check_fraction("regularizer_coef", regularizer_coef)
+        check_positive_or_inf(max_forward_kl=max_forward_kl, max_reverse_kl=max_reverse_kl)
         self.importance_sampling = bool(importance_sampling)
         self.max_forward_kl = float(max_forward_kl)
         self.max_reverse_kl = float(max_reverse_kl)

@@ -1,0 +1,180 @@
+"""Every number, integer and integer-sequence argument of every algorithm, given a value of
+the wrong kind, raises a ``ValueError`` that names it (not a ``TypeError`` deep inside).
+
+The arguments are read off the constructors' signatures, so a new argument is covered
+without editing this file; SB3's own arguments (``learning_rate``, ``buffer_size``, ...)
+are left to SB3.
+"""
+
+from __future__ import annotations
+
+import inspect
+import re
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+from stable_baselines3 import SAC
+
+from tcl_sb3 import TCL, SACLag
+from tcl_sb3.baselines import ICRL, AIRLConstraint, GAILConstraint, ICLSoft
+from tcl_sb3.common.envs import ActionThresholdEnv
+from tcl_sb3.demonstrations import Transitions
+from tcl_sb3.evaluation import decomposition_correlations, evaluate
+from tcl_sb3.transfer import RewardDecompositionWrapper, transfer
+
+SAC_TINY: dict[str, Any] = dict(
+    learning_starts=30, batch_size=16, buffer_size=1000, policy_kwargs=dict(net_arch=[8, 8])
+)
+ADV_TINY: dict[str, Any] = dict(
+    reward_inputs="state_action",
+    reward_net_arch=(8,),
+    demo_batch_size=16,
+    gen_train_timesteps=20,
+    learner_kwargs=SAC_TINY,
+    seed=0,
+)
+
+
+def toy_demonstrations(n: int = 64) -> Transitions:
+    rng = np.random.default_rng(0)
+    return Transitions(
+        obs=rng.uniform(-1, 1, (n, 1)).astype(np.float32),
+        acts=rng.uniform(-0.9, 0.3, (n, 1)).astype(np.float32),
+        next_obs=rng.uniform(-1, 1, (n, 1)).astype(np.float32),
+        dones=np.zeros(n, dtype=bool),
+        infos=np.array([{}] * n),
+    )
+
+
+def _constructors() -> dict[str, tuple[type, Callable[..., Any]]]:
+    env, demos = ActionThresholdEnv(), toy_demonstrations()
+    return {
+        "SACLag": (SACLag, lambda **kw: SACLag("MlpPolicy", env, **{"cost_limit": 0.1, **kw})),
+        "TCL": (
+            TCL,
+            lambda **kw: TCL(
+                "MlpPolicy", env, demonstrations=demos, **{"task_feature_indices": [0], **kw}
+            ),
+        ),
+        "ICRL": (ICRL, lambda **kw: ICRL("MlpPolicy", env, demos, **kw, **SAC_TINY)),
+        "ICLSoft": (ICLSoft, lambda **kw: ICLSoft("MlpPolicy", env, demos, **kw, **SAC_TINY)),
+        "GAILConstraint": (
+            GAILConstraint,
+            lambda **kw: GAILConstraint(env, demos, **{**ADV_TINY, **kw}),
+        ),
+        "AIRLConstraint": (
+            AIRLConstraint,
+            lambda **kw: AIRLConstraint(env, demos, **{**ADV_TINY, **kw}),
+        ),
+    }
+
+
+CONSTRUCTORS = _constructors()
+SB3_ARGUMENTS = set(inspect.signature(SAC.__init__).parameters)
+WRONG_KIND: dict[str, list[Any]] = {
+    "number": ["0.1", True, float("nan"), [0.1]],
+    "integer": ["10", True, 10.5, None],
+    "sequence": ["64", 64, True, [64, "x"], [1.5]],
+}
+
+
+def _kind(annotation: str) -> str | None:
+    if annotation.startswith("Sequence[int]"):
+        return "sequence"
+    if annotation in ("int", "int | None"):
+        return "integer"
+    if annotation in ("float", "float | None"):
+        return "number"
+    return None
+
+
+def _cases() -> list[tuple[str, str, Any]]:
+    cases = []
+    for label, (cls, _) in CONSTRUCTORS.items():
+        for name, parameter in inspect.signature(cls.__init__).parameters.items():
+            kind = _kind(str(parameter.annotation))
+            if name in SB3_ARGUMENTS or name.startswith("_") or kind is None:
+                continue
+            # None is the documented "off" of an optional integer
+            bad_values = [
+                v for v in WRONG_KIND[kind] if not (v is None and "None" in parameter.annotation)
+            ]
+            cases += [(label, name, bad) for bad in bad_values]
+    return cases
+
+
+CASES = _cases()
+
+
+def test_each_algorithm_has_arguments_to_check() -> None:
+    checked = {label for label, _, _ in CASES}
+    assert checked == set(CONSTRUCTORS)
+    assert len([c for c in CASES if c[0] == "TCL"]) >= 60
+
+
+@pytest.mark.parametrize(
+    ("label", "name", "bad"), CASES, ids=[f"{lb}-{n}-{b!r}" for lb, n, b in CASES]
+)
+def test_a_wrong_kind_of_value_is_named_in_a_value_error(label: str, name: str, bad: Any) -> None:
+    _, make = CONSTRUCTORS[label]
+    with pytest.raises(ValueError, match=rf"`{re.escape(name)}`"):
+        make(**{name: bad})
+
+
+def test_documented_special_values_are_accepted() -> None:
+    demos = toy_demonstrations()
+    # inf switches ICRL's KL early stop off (its docstring says so)
+    icrl = ICRL(
+        "MlpPolicy",
+        ActionThresholdEnv(),
+        demos,
+        max_forward_kl=float("inf"),
+        max_reverse_kl=float("inf"),
+        **SAC_TINY,
+    )
+    assert icrl.max_forward_kl == float("inf")
+    # a numpy integer array of indices, and numpy integers, are as good as lists and ints
+    model = ICLSoft(
+        "MlpPolicy",
+        ActionThresholdEnv(),
+        demos,
+        constraint_obs_indices=np.array([0]),
+        constraint_batch_size=np.int64(16),
+        **SAC_TINY,
+    )
+    assert model.constraint_obs_indices == [0]
+    assert model.constraint_batch_size == 16
+
+
+WALL = "TCL/WallFollow-v0"
+FUNCTION_CASES: list[tuple[Callable[..., Any], tuple[Any, ...], dict[str, Any], str]] = [
+    (evaluate, (None, WALL), {"n_episodes": "10"}, "n_episodes"),
+    (evaluate, (None, WALL), {"n_envs": 0}, "n_envs"),
+    (evaluate, (None, WALL), {"seed": 1.5}, "seed"),
+    (decomposition_correlations, (None, WALL), {"n_scenarios": None}, "n_scenarios"),
+    (decomposition_correlations, (None, WALL), {"samples_per_scenario": 1}, "samples_per_scenario"),
+    (decomposition_correlations, (None, WALL), {"action_noise": "0.1"}, "action_noise"),
+    (transfer, ("c.zip", WALL), {"total_timesteps": 1e5}, "total_timesteps"),
+    (transfer, ("c.zip", WALL), {"n_envs": True}, "n_envs"),
+    (
+        RewardDecompositionWrapper,
+        (ActionThresholdEnv(), "c.zip"),
+        {"indicator_limit": "0.01"},
+        "indicator_limit",
+    ),
+]
+
+
+@pytest.mark.parametrize(
+    ("function", "args", "kwargs", "name"),
+    FUNCTION_CASES,
+    ids=[f"{f.__name__}-{n}" for f, _, _, n in FUNCTION_CASES],
+)
+def test_transfer_and_evaluation_arguments_are_named(
+    function: Callable[..., Any], args: tuple[Any, ...], kwargs: dict[str, Any], name: str
+) -> None:
+    """Checked before the constraint file (absent here) or the policy (None) is touched."""
+    with pytest.raises(ValueError, match=rf"`{name}`"):
+        function(*args, **kwargs)
