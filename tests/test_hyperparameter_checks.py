@@ -20,32 +20,10 @@ from stable_baselines3 import SAC
 from tcl_sb3 import TCL, SACLag
 from tcl_sb3.baselines import ICRL, AIRLConstraint, GAILConstraint, ICLSoft
 from tcl_sb3.common.envs import ActionThresholdEnv
-from tcl_sb3.demonstrations import Transitions
 from tcl_sb3.evaluation import decomposition_correlations, evaluate
 from tcl_sb3.transfer import RewardDecompositionWrapper, transfer
 
-SAC_TINY: dict[str, Any] = dict(
-    learning_starts=30, batch_size=16, buffer_size=1000, policy_kwargs=dict(net_arch=[8, 8])
-)
-ADV_TINY: dict[str, Any] = dict(
-    reward_inputs="state_action",
-    reward_net_arch=(8,),
-    demo_batch_size=16,
-    gen_train_timesteps=20,
-    learner_kwargs=SAC_TINY,
-    seed=0,
-)
-
-
-def toy_demonstrations(n: int = 64) -> Transitions:
-    rng = np.random.default_rng(0)
-    return Transitions(
-        obs=rng.uniform(-1, 1, (n, 1)).astype(np.float32),
-        acts=rng.uniform(-0.9, 0.3, (n, 1)).astype(np.float32),
-        next_obs=rng.uniform(-1, 1, (n, 1)).astype(np.float32),
-        dones=np.zeros(n, dtype=bool),
-        infos=np.array([{}] * n),
-    )
+from .test_baselines_api import ADV_TINY, SAC_TINY, toy_demonstrations
 
 
 def _constructors() -> dict[str, tuple[type, Callable[..., Any]]]:
