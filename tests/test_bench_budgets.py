@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
 from pathlib import Path
 from types import ModuleType
@@ -12,15 +11,11 @@ import pytest
 
 from tcl_sb3.benchmark.store import RESULT_FORMAT
 
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_budgets.py"
+from .conftest import load_benchmark_script
 
 
 def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_budgets", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark_script("bench_budgets")
 
 
 def _cell(success: float, violation: float, episodes: int) -> dict[str, Any]:

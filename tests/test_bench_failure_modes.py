@@ -2,19 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
 from types import ModuleType
 
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "bench_failure_modes.py"
+from .conftest import load_benchmark_script
 
 
 def _script() -> ModuleType:
-    spec = importlib.util.spec_from_file_location("bench_failure_modes", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark_script("bench_failure_modes")
 
 
 def test_failures_split_into_timeouts_and_violations() -> None:

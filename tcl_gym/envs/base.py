@@ -74,13 +74,21 @@ def check_batch(env_name: str, name: str, array: Any, dim: int) -> NDArray[np.fl
     return arr
 
 
-def _is_finite_real(value: Any) -> bool:
-    # bool is an int subclass, but `tray_mass=True` is a mistake, not a mass of 1.
+def is_finite_number(value: Any) -> bool:
+    """Whether ``value`` is a finite real number that is not a ``bool``.
+
+    ``bool`` is an ``int`` subclass, but ``tray_mass=True`` is a mistake, not a mass of 1.
+    """
     return (
         isinstance(value, numbers.Real)
         and not isinstance(value, bool)
         and math.isfinite(float(value))
     )
+
+
+def is_integer(value: Any) -> bool:
+    """Whether ``value`` is an ``int`` (or a numpy integer) that is not a ``bool``."""
+    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
 
 
 def check_numbers(
@@ -102,13 +110,13 @@ def check_numbers(
         non_negative: Arguments that must be finite and ``>= 0``.
     """
     for arg, value in (finite or {}).items():
-        if not _is_finite_real(value):
+        if not is_finite_number(value):
             raise ValueError(f"{env_name}: `{arg}` must be a finite number, got {value!r}.")
     for arg, value in (positive or {}).items():
-        if not (_is_finite_real(value) and value > 0):
+        if not (is_finite_number(value) and value > 0):
             raise ValueError(f"{env_name}: `{arg}` must be a finite number > 0, got {value!r}.")
     for arg, value in (non_negative or {}).items():
-        if not (_is_finite_real(value) and value >= 0):
+        if not (is_finite_number(value) and value >= 0):
             raise ValueError(f"{env_name}: `{arg}` must be a finite number >= 0, got {value!r}.")
 
 
@@ -128,7 +136,7 @@ def check_number_tuple(env_name: str, arg: str, value: Any, length: int) -> tupl
         items = tuple(value)
     except TypeError:
         items = ()
-    if len(items) != length or not all(_is_finite_real(item) for item in items):
+    if len(items) != length or not all(is_finite_number(item) for item in items):
         raise ValueError(
             f"{env_name}: `{arg}` must be a sequence of {length} finite numbers, got {value!r}."
         )
@@ -147,7 +155,7 @@ def check_int(env_name: str, arg: str, value: Any, low: int) -> int:
     Returns:
         ``value``.
     """
-    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < low:
+    if not is_integer(value) or value < low:
         raise ValueError(f"{env_name}: `{arg}` must be an int >= {low}, got {value!r}.")
     return int(value)
 

@@ -8,24 +8,12 @@ number (``True`` for a learning rate is a mistake, not 1.0).
 
 from __future__ import annotations
 
-import math
 import numbers
 from collections.abc import Mapping
 from typing import Any
 
-
-def is_finite_number(value: Any) -> bool:
-    """Whether ``value`` is a finite real number that is not a ``bool``."""
-    return (
-        isinstance(value, numbers.Real)
-        and not isinstance(value, bool)
-        and math.isfinite(float(value))
-    )
-
-
-def is_integer(value: Any) -> bool:
-    """Whether ``value`` is an ``int`` (or a numpy integer) that is not a ``bool``."""
-    return isinstance(value, numbers.Integral) and not isinstance(value, bool)
+# One definition of "a number" for the envs and the algorithms (tcl_gym does not import tcl_sb3)
+from tcl_gym.envs.base import is_finite_number, is_integer
 
 
 def check_finite(**values: Any) -> None:
