@@ -13,12 +13,20 @@ import re
 from collections.abc import Callable
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
 import pytest
 from stable_baselines3 import SAC
 
 from tcl_sb3 import TCL, SACLag
-from tcl_sb3.baselines import ICRL, AIRLConstraint, GAILConstraint, ICLSoft
+from tcl_sb3.baselines import (
+    ICRL,
+    AIRLConstraint,
+    FeatureConstraint,
+    GAILConstraint,
+    ICLSoft,
+)
+from tcl_sb3.baselines.feature_constraint import learn_feature_constraint
 from tcl_sb3.common.envs import ActionThresholdEnv
 from tcl_sb3.evaluation import decomposition_correlations, evaluate
 from tcl_sb3.transfer import RewardDecompositionWrapper, transfer
@@ -156,3 +164,63 @@ def test_transfer_and_evaluation_arguments_are_named(
     """Checked before the constraint file (absent here) or the policy (None) is touched."""
     with pytest.raises(ValueError, match=rf"`{name}`"):
         function(*args, **kwargs)
+
+
+FC_ARGUMENTS: dict[str, Any] = dict(
+    obs_indices=[0, 2],
+    low=[0.0, 0.0, 0.0],
+    high=[1.0, 1.0, 1.0],
+    observation_dim=3,
+    action_low=[-1.0, -1.0],
+    action_high=[1.0, 1.0],
+    action_indices=[1],
+)
+# bounds of the right length but not real numbers (strings would parse, bools pass as 0/1)
+WRONG_BOUNDS: list[Any] = ["x", None, ["0", "1", "1"], [True, False, True], [0.0, None, 1.0]]
+FC_CASES: list[tuple[str, Any]] = (
+    [(name, bad) for name in ("obs_indices", "action_indices") for bad in WRONG_KIND["sequence"]]
+    + [("observation_dim", bad) for bad in WRONG_KIND["integer"]]
+    + [(name, bad) for name in ("low", "high") for bad in WRONG_BOUNDS]
+    + [(name, bad) for name in ("action_low", "action_high") for bad in WRONG_BOUNDS]
+)
+
+
+@pytest.mark.parametrize(("name", "bad"), FC_CASES, ids=[f"{n}-{b!r}" for n, b in FC_CASES])
+def test_feature_constraint_names_a_wrong_kind_of_argument(name: str, bad: Any) -> None:
+    if name.startswith("action_") and isinstance(bad, list):
+        bad = bad[:2]  # the action box has two components
+    with pytest.raises(ValueError, match=rf"`{name}`"):
+        FeatureConstraint(**{**FC_ARGUMENTS, name: bad})
+
+
+def test_feature_constraint_accepts_numpy_bounds_and_indices() -> None:
+    fc = FeatureConstraint(
+        **{
+            **FC_ARGUMENTS,
+            "obs_indices": np.array([0, 2]),
+            "low": np.zeros(3, dtype=np.float32),
+            "high": np.ones(3, dtype=np.int64),
+            "observation_dim": np.int64(3),
+        }
+    )
+    assert fc.obs_indices == [0, 2] and fc.observation_dim == 3
+    assert fc.cost(np.array([0.5, 9.0, 0.5]), np.array([0.0, 0.5])) == 0.0
+    assert fc.cost(np.array([0.5, 9.0, 1.5]), np.array([0.0, 0.5])) == 1.0
+
+
+@pytest.mark.parametrize("bad", WRONG_KIND["number"])
+def test_feature_constraint_margin_is_named(bad: Any) -> None:
+    box = gym.spaces.Box(-1, 1, (1,))
+    with pytest.raises(ValueError, match="`margin`"):
+        FeatureConstraint.from_demonstrations(
+            toy_demonstrations(), box, box, obs_indices=[0], margin=bad
+        )
+    # checked before the env is made or the shipped demonstrations are read
+    with pytest.raises(ValueError, match="`margin`"):
+        learn_feature_constraint("no-such-env", margin=bad)
+
+
+@pytest.mark.parametrize("name", ["obs_indices", "action_indices"])
+def test_learn_feature_constraint_names_bad_indices_before_making_the_env(name: str) -> None:
+    with pytest.raises(ValueError, match=rf"`{name}`"):
+        learn_feature_constraint("no-such-env", **{name: 3})

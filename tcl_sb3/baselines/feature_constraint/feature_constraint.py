@@ -17,7 +17,6 @@ no env interaction: the constraint is read off the demonstrations. It needs no t
 from __future__ import annotations
 
 import json
-import math
 import os
 import zipfile
 from collections.abc import Sequence
@@ -34,6 +33,7 @@ from tcl_sb3.baselines.common.demonstrations import (
     env_id_of,
     resolve_demonstrations,
 )
+from tcl_sb3.common.checks import check_int_sequence, check_non_negative, check_positive_ints
 from tcl_sb3.common.constraint import FILE_FORMAT, FILE_VERSION
 from tcl_sb3.common.io import write_npz_atomic
 from tcl_sb3.demonstrations import Demonstrations
@@ -64,8 +64,10 @@ class FeatureConstraint:
         description: Free text stored with the file.
 
     Raises:
-        ValueError: On no feature, an index out of range, bounds of the wrong size, not
-            finite, or with ``low > high``, or a bad action box.
+        ValueError: On no feature, an index that is not an integer or out of range, bounds
+            that are not real numbers (a string or ``bool`` is not one), of the wrong size,
+            not finite, or with ``low > high``, or a bad action box; the message names the
+            argument.
     """
 
     kind: ClassVar[str] = "feature_constraint"
@@ -82,11 +84,15 @@ class FeatureConstraint:
         action_indices: Sequence[int] = (),
         description: str = "",
     ) -> None:
+        check_positive_ints(observation_dim=observation_dim)
         self.observation_dim = int(observation_dim)
-        act_low = np.asarray(action_low, dtype=np.float64).reshape(-1)
-        act_high = np.asarray(action_high, dtype=np.float64).reshape(-1)
-        if act_low.shape != act_high.shape or act_low.size == 0:
-            raise ValueError(f"Bad action box {act_low}, {act_high}.")
+        act_low = _real_array("action_low", action_low)
+        act_high = _real_array("action_high", action_high)
+        if act_low.shape != act_high.shape:
+            raise ValueError(
+                f"`action_low` and `action_high` must have one bound per action component, "
+                f"got {act_low.size} and {act_high.size}."
+            )
         if not (np.all(np.isfinite(act_low)) and np.all(np.isfinite(act_high))) or np.any(
             act_low >= act_high
         ):
@@ -94,15 +100,13 @@ class FeatureConstraint:
                 f"The action box must be finite with low < high, got {act_low}, {act_high}."
             )
         self.action_dim = int(act_low.size)
-        if self.observation_dim < 1:
-            raise ValueError(f"observation_dim must be >= 1, got {observation_dim}.")
         self.obs_indices = _indices(obs_indices, self.observation_dim, "obs_indices")
         self.action_indices = _indices(action_indices, self.action_dim, "action_indices")
         n_features = len(self.obs_indices) + len(self.action_indices)
         if n_features == 0:
             raise ValueError("A feature constraint needs at least one feature.")
-        lo = np.asarray(low, dtype=np.float64).reshape(-1)
-        hi = np.asarray(high, dtype=np.float64).reshape(-1)
+        lo = _real_array("low", low)
+        hi = _real_array("high", high)
         if lo.shape != (n_features,) or hi.shape != (n_features,):
             raise ValueError(
                 f"low and high need one bound per feature ({n_features}), got {lo.shape} and "
@@ -150,8 +154,7 @@ class FeatureConstraint:
         Raises:
             ValueError: On a negative or non-finite margin (and see the class).
         """
-        if not (math.isfinite(margin) and margin >= 0.0):
-            raise ValueError(f"`margin` must be a finite number >= 0, got {margin!r}.")
+        check_non_negative(margin=margin)
         demos = (
             demonstrations
             if isinstance(demonstrations, DemonstrationArrays)
@@ -334,12 +337,27 @@ class FeatureConstraint:
         return f"FeatureConstraint({ranges})"
 
 
-def _indices(indices: Sequence[int], size: int, name: str) -> list[int]:
-    out = []
-    for index in indices:
-        if not isinstance(index, int | np.integer) or not 0 <= int(index) < size:
-            raise ValueError(f"`{name}` must be integers in [0, {size}), got {list(indices)}.")
-        out.append(int(index))
+def _real_array(name: str, value: Any) -> NDArray[np.float64]:
+    """``value`` as a flat ``float64`` array, or a ``ValueError`` naming ``name``.
+
+    Only real numbers are taken: ``np.asarray(["1"], dtype=float)`` would parse strings and
+    ``True`` would pass as 1.0, both mistakes rather than bounds.
+    """
+    try:
+        array = np.asarray(value)
+    except (ValueError, TypeError) as error:  # ragged nesting
+        raise ValueError(
+            f"`{name}` must be an array of real numbers, got {value!r} ({error})."
+        ) from None
+    if array.dtype.kind not in "iuf" or array.size == 0:
+        raise ValueError(f"`{name}` must be a non-empty array of real numbers, got {value!r}.")
+    return array.astype(np.float64).reshape(-1)
+
+
+def _indices(indices: Any, size: int, name: str) -> list[int]:
+    out = check_int_sequence(name, indices, minimum=0)
+    if any(index >= size for index in out):
+        raise ValueError(f"`{name}` must be integers in [0, {size}), got {out}.")
     if len(set(out)) != len(out):
         raise ValueError(f"`{name}` has repeated indices: {out}.")
     return out
@@ -406,6 +424,11 @@ def learn_feature_constraint(
     """
     import gymnasium as gym
 
+    # checked before an env is made or demonstrations are read
+    check_non_negative(margin=margin)
+    if obs_indices is not None:
+        obs_indices = check_int_sequence("obs_indices", obs_indices, minimum=0)
+    action_indices = check_int_sequence("action_indices", action_indices, minimum=0)
     env_obj = gym.make(env) if isinstance(env, str) else env
     observation_space, action_space = env_obj.observation_space, env_obj.action_space
     if not isinstance(observation_space, spaces.Box) or not isinstance(action_space, spaces.Box):
