@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import platform
 import shutil
 import subprocess
 import sys
@@ -17,11 +18,12 @@ from typing import Any
 
 import numpy as np
 import pytest
+import torch
 
 from tcl_sb3.benchmark import EXPERT, SMALL, TRUE_COST, Protocol, run_benchmark
 from tcl_sb3.benchmark import cli as bench_cli
 from tcl_sb3.benchmark.backends import LocalBackend, RayBackend, import_ray
-from tcl_sb3.benchmark.jobs import Job, cpu_model, plan_jobs, run_job
+from tcl_sb3.benchmark.jobs import Job, cpu_model, cpu_signature, plan_jobs, run_job
 from tcl_sb3.benchmark.store import ResultStore, load_results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -188,6 +190,8 @@ def test_small_protocol_end_to_end(small_run: tuple[Path, Any, float]) -> None:
     assert tray["wall_clock_s"] > 0
     # where it ran: same-seed training is reproducible per CPU model, not across them
     assert tray["cpu"] == cpu_model() and tray["cpu"]
+    assert tray["cpu_signature"] == cpu_signature()
+    assert tray["cpu_signature"]["torch_capability"] == torch.backends.cpu.get_cpu_capability()
     wall = next(r for r in results if r["method"] == "fake" and r["env_id"] == WALL)
     assert wall["scenarios"]["sinusoidal"]["trajectories"][0]["curve"]  # the wall, for figures
     expert = next(r for r in results if r["method"] == EXPERT and r["env_id"] == WALL)
@@ -566,3 +570,15 @@ def test_ray_backend_on_a_local_ray(tmp_path: Path) -> None:
     fake = next(r for r in results if r["method"] == "fake" and r["seed"] == 0)
     assert metrics_of(run_job(Job.from_dict(fake["job"]))) == metrics_of(fake)
     assert (tmp_path / "report.md").exists()
+
+
+@pytest.mark.skipif(
+    not os.path.isfile("/proc/cpuinfo") or platform.machine() not in ("x86_64", "AMD64"),
+    reason="reads an x86 /proc/cpuinfo",
+)
+def test_cpu_signature_tells_cpus_with_one_model_name_apart() -> None:
+    signature = cpu_signature()
+    # family and model (not the marketing name) are what differ between EPYC generations
+    assert {"vendor", "family", "model", "stepping", "torch_capability"} <= set(signature)
+    assert signature["family"].isdigit() and signature["model"].isdigit()
+    assert signature["torch_capability"] == torch.backends.cpu.get_cpu_capability()

@@ -376,6 +376,7 @@ def new_result(job: Job) -> dict[str, Any]:
         "finished_at": None,
         "host": platform.node(),
         "cpu": cpu_model(),
+        "cpu_signature": cpu_signature(),
         "versions": _versions(),
     }
 
@@ -395,6 +396,44 @@ def cpu_model() -> str:
     except OSError:
         pass
     return platform.processor() or platform.machine() or "unknown"
+
+
+def cpu_signature() -> dict[str, str]:
+    """What tells two CPUs with one model name apart, for the reproducibility check.
+
+    ``/proc/cpuinfo``'s ``model name`` can be as coarse as ``"AMD EPYC"`` for several
+    generations, and they do not train alike: torch picks its CPU kernels by the
+    instruction set it finds (``torch.backends.cpu.get_cpu_capability()``, e.g. ``"AVX2"``
+    or ``"AVX512"``), and those round float32 sums differently. Two results learned the same
+    constraint only if their signatures are equal (a necessary condition, not a sufficient
+    one).
+
+    Returns:
+        ``vendor``, ``family``, ``model`` and ``stepping`` from ``/proc/cpuinfo`` (absent
+        where it is not readable) and ``torch_capability``.
+    """
+    import torch
+
+    signature: dict[str, str] = {}
+    fields = {
+        "vendor_id": "vendor",
+        "cpu family": "family",
+        "model": "model",
+        "stepping": "stepping",
+    }
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if not line.strip():
+                    break  # the first processor's block is enough
+                key, _, value = line.partition(":")
+                name = fields.get(key.strip().lower())
+                if name is not None:
+                    signature[name] = value.strip()
+    except OSError:
+        pass
+    signature["torch_capability"] = str(torch.backends.cpu.get_cpu_capability())
+    return signature
 
 
 def failure_result(job: Job, error: str, error_type: str = "WorkerError") -> dict[str, Any]:
