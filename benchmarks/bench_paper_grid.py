@@ -26,6 +26,10 @@ seeds' cells count too.
 Usage::
 
     python benchmarks/bench_paper_grid.py --out benchmarks/results/bench_paper_grid
+    python benchmarks/bench_paper_grid.py --summarize benchmarks/results/bench_full
+
+(the second prints the summary table of one folder that ``tcl bench`` wrote whole, and
+writes nothing).
 
 Nothing is trained; the output is redrawn from the JSON files alone.
 """
@@ -172,7 +176,16 @@ def cell_table(results: Results) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--out", type=Path, default=RESULTS / "bench_paper_grid")
+    parser.add_argument(
+        "--summarize",
+        type=Path,
+        default=None,
+        help="print the summary table of one existing bench folder (e.g. bench_full) instead",
+    )
     args = parser.parse_args()
+    if args.summarize is not None:  # nothing is copied or written
+        print(summary_table(Results(load_results(args.summarize))))
+        return
     target = args.out / "results"
     if target.exists():
         shutil.rmtree(target)

@@ -60,12 +60,14 @@ def main() -> None:
             total_timesteps=job["learn_timesteps"],
             **job["method_kwargs"],
         )
+    if args.save is not None:  # before the check: a re-learned constraint is not lost
+        constraint.save(args.save)
     if not math.isclose(constraint.threshold, bench["threshold"], abs_tol=1e-6):
         raise RuntimeError(
-            f"re-learned threshold {constraint.threshold} != the bench's {bench['threshold']}"
+            f"re-learned threshold {constraint.threshold} != the bench's {bench['threshold']}: "
+            f"another constraint (the bench ran on {bench.get('cpu_signature', bench.get('cpu'))}"
+            ", and CPU training is reproducible on one CPU only)"
         )
-    if args.save is not None:
-        constraint.save(args.save)
     steps = as_transitions(demos)
     tilts = np.arange(-40.0, 40.01, 0.5)
     share_valid = []
