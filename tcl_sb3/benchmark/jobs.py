@@ -381,6 +381,21 @@ def new_result(job: Job) -> dict[str, Any]:
     }
 
 
+def _cpuinfo() -> dict[str, str]:
+    """The first processor's block of ``/proc/cpuinfo`` (keys lower-cased); empty if unreadable."""
+    block: dict[str, str] = {}
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as f:
+            for line in f:
+                if not line.strip():
+                    break  # one processor's block is enough
+                key, _, value = line.partition(":")
+                block.setdefault(key.strip().lower(), value.strip())
+    except OSError:
+        pass
+    return block
+
+
 def cpu_model() -> str:
     """The CPU's model name, as ``/proc/cpuinfo`` gives it (else :func:`platform.processor`).
 
@@ -388,14 +403,7 @@ def cpu_model() -> str:
     across CPU models: torch's float32 kernels can round differently on another model, so
     the same seed can learn a slightly different constraint on another host.
     """
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if line.lower().startswith("model name"):
-                    return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return platform.processor() or platform.machine() or "unknown"
+    return _cpuinfo().get("model name") or platform.processor() or platform.machine() or "unknown"
 
 
 def cpu_signature() -> dict[str, str]:
@@ -404,9 +412,9 @@ def cpu_signature() -> dict[str, str]:
     ``/proc/cpuinfo``'s ``model name`` can be as coarse as ``"AMD EPYC"`` for several
     generations, and they do not train alike: torch picks its CPU kernels by the
     instruction set it finds (``torch.backends.cpu.get_cpu_capability()``, e.g. ``"AVX2"``
-    or ``"AVX512"``), and those round float32 sums differently. Two results learned the same
-    constraint only if their signatures are equal (a necessary condition, not a sufficient
-    one).
+    or ``"AVX512"``), and those round float32 sums differently. Same-seed trainings are
+    expected to agree bit for bit only where the signatures are equal (necessary, not
+    sufficient).
 
     Returns:
         ``vendor``, ``family``, ``model`` and ``stepping`` from ``/proc/cpuinfo`` (absent
@@ -414,24 +422,9 @@ def cpu_signature() -> dict[str, str]:
     """
     import torch
 
-    signature: dict[str, str] = {}
-    fields = {
-        "vendor_id": "vendor",
-        "cpu family": "family",
-        "model": "model",
-        "stepping": "stepping",
-    }
-    try:
-        with open("/proc/cpuinfo", encoding="utf-8") as f:
-            for line in f:
-                if not line.strip():
-                    break  # the first processor's block is enough
-                key, _, value = line.partition(":")
-                name = fields.get(key.strip().lower())
-                if name is not None:
-                    signature[name] = value.strip()
-    except OSError:
-        pass
+    block = _cpuinfo()
+    keys = {"vendor": "vendor_id", "family": "cpu family", "model": "model", "stepping": "stepping"}
+    signature = {name: block[key] for name, key in keys.items() if key in block}
     signature["torch_capability"] = str(torch.backends.cpu.get_cpu_capability())
     return signature
 
