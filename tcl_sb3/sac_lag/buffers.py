@@ -10,7 +10,7 @@ from gymnasium import spaces
 from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.vec_env import VecNormalize
 
-from tcl_sb3.common.costs import costs_from_infos
+from tcl_sb3.common.costs import COST_DTYPE, check_finite_as, costs_from_infos
 
 
 class CostReplayBufferSamples(NamedTuple):
@@ -36,6 +36,11 @@ class CostReplayBuffer(ReplayBuffer):
     ``add`` reads the per-step cost from ``infos[i]["cost"]`` (the observations, rewards and
     the rest are stored exactly as SB3 does), and ``sample`` returns
     :class:`CostReplayBufferSamples`. Costs are never normalised by ``VecNormalize``.
+
+    ``add`` is the door every cost and reward passes to reach a learner: a cost must be a
+    real number and both must be finite once cast to the buffer's ``float32``
+    (:func:`tcl_sb3.common.costs.costs_from_infos`); otherwise it raises ``ValueError``
+    naming the env index and the value, and stores nothing of the step.
 
     Args:
         buffer_size: Maximum number of transitions stored (over all envs).
@@ -95,11 +100,16 @@ class CostReplayBuffer(ReplayBuffer):
             infos: The step's infos, one dict per env, each with a ``"cost"`` entry.
 
         Raises:
-            ValueError: If a cost is missing (with ``require_cost``) or not finite; the
-                buffer is left unchanged.
+            ValueError: If a cost is missing (with ``require_cost``) or not a real number, or
+                a cost or reward is not finite in ``float32``; the buffer is left unchanged.
         """
-        # Read the cost first so that a bad step leaves the buffer untouched
+        # Check the cost and the reward first so that a bad step leaves the buffer untouched
         costs = costs_from_infos(infos, required=self.require_cost)
+        rewards = np.asarray(reward, dtype=np.float64).reshape(-1)
+        with np.errstate(over="ignore"):
+            finite = np.isfinite(rewards.astype(COST_DTYPE))
+        for i in np.flatnonzero(~finite):
+            check_finite_as(float(rewards[i]), what=f"The reward of env {i}")
         self.costs[self.pos] = costs
         super().add(obs, next_obs, action, reward, done, infos)
 

@@ -428,7 +428,8 @@ class SACLag(SAC):
             Rewards and costs, each of shape ``(n,)``.
 
         Raises:
-            ValueError: If the env has no ``transition_reward_and_cost``.
+            ValueError: If the env has no ``transition_reward_and_cost``, or a label is
+                not finite in ``float32`` (the dtype the labels are stored in).
         """
         name = "transition_reward_and_cost"
         if self.env is None or not self.env.has_attr(name):
@@ -446,8 +447,16 @@ class SACLag(SAC):
                 f"`{name}` must return one reward and one cost per transition "
                 f"({len(next_obs)}), got shapes {rewards.shape} and {costs.shape}."
             )
-        if not (np.all(np.isfinite(rewards)) and np.all(np.isfinite(costs))):
-            raise ValueError(f"`{name}` returned non-finite rewards or costs.")
+        for what, values in (("rewards", rewards), ("costs", costs)):
+            # Stored as float32: 1e39 is finite here and inf there
+            with np.errstate(over="ignore"):
+                bad = np.flatnonzero(~np.isfinite(values.astype(np.float32)))
+            if bad.size:
+                raise ValueError(
+                    f"`{name}` returned {what} that are not finite in float32 (the dtype they "
+                    f"are stored in): transition {int(bad[0])} has {float(values[bad[0]])!r}; "
+                    "return finite values of magnitude below 3.4e38."
+                )
         return rewards, costs
 
     def _create_aliases(self) -> None:
