@@ -259,7 +259,7 @@ class _BadCostEnv(ActionThresholdEnv):
 
 
 def test_non_finite_cost_raises() -> None:
-    with pytest.raises(ValueError, match="of env 0 is .*not finite"):
+    with pytest.raises(ValueError, match=r"of env 0 is .*not finite"):
         SACLag("MlpPolicy", _BadCostEnv(), cost_limit=0.1, **TINY).learn(10)
 
 
