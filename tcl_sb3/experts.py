@@ -22,10 +22,19 @@ import torch as th
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
 from tcl_sb3.common.io import write_npz_atomic
+from tcl_sb3.common.safe_load import NpzArchive, json_int_list, mlp_parameter_shapes
+from tcl_sb3.tcl.reward_nets import ACTIVATIONS
 
 #: File of the shipped demonstrator's actor, in the demonstrations' folder.
 EXPERT_FILE = "expert_policy.npz"
 _FORMAT = "tcl_sb3.policy_weights/1"
+
+#: The activations a policy-weights file may name (by class name), the same allow-list as
+#: the reward nets' :data:`~tcl_sb3.tcl.reward_nets.ACTIVATIONS`. A name is looked up here,
+#: never on ``torch.nn``: a file cannot make the loader build an arbitrary module.
+POLICY_ACTIVATIONS: dict[str, type[th.nn.Module]] = {
+    cls.__name__: cls for cls in ACTIVATIONS.values()
+}
 
 
 def save_policy_weights(model: Any, path: str | os.PathLike[str]) -> Path:
@@ -39,7 +48,8 @@ def save_policy_weights(model: Any, path: str | os.PathLike[str]) -> Path:
         The path.
 
     Raises:
-        ValueError: If the model has no SAC actor with a ``net_arch``.
+        ValueError: If the model has no SAC actor with a ``net_arch``, or its activation is
+            not one of :data:`POLICY_ACTIVATIONS`.
     """
     actor = getattr(model, "actor", None)
     net_arch = getattr(actor, "net_arch", None)
@@ -48,11 +58,17 @@ def save_policy_weights(model: Any, path: str | os.PathLike[str]) -> Path:
             f"save_policy_weights needs a SAC or SACLag model with an MLP actor, got "
             f"{type(model).__name__}."
         )
+    activation = actor.activation_fn.__name__
+    if POLICY_ACTIVATIONS.get(activation) is not actor.activation_fn:
+        raise ValueError(
+            f"The actor's activation {activation} cannot be stored; policy weights name one "
+            f"of {sorted(POLICY_ACTIVATIONS)}."
+        )
     metadata = {
         "format": _FORMAT,
         "algorithm": type(model).__name__,
         "net_arch": [int(n) for n in net_arch],
-        "activation_fn": actor.activation_fn.__name__,
+        "activation_fn": activation,
         "observation_shape": list(model.observation_space.shape),
         "action_shape": list(model.action_space.shape),
     }
@@ -64,12 +80,34 @@ def save_policy_weights(model: Any, path: str | os.PathLike[str]) -> Path:
     return write_npz_atomic(Path(path), arrays)
 
 
+def _actor_shapes(obs_dim: int, action_dim: int, net_arch: list[int]) -> dict[str, tuple[int, ...]]:
+    """The ``state_dict`` shapes of SB3's SAC actor for these sizes, within the net caps.
+
+    SB3's ``Actor``: ``latent_pi`` (Linear layers 0, 2, ... of ``net_arch``), then the
+    ``mu`` and ``log_std`` heads on the last latent layer.
+    """
+    layers = mlp_parameter_shapes(obs_dim, net_arch, action_dim, what="The actor's net_arch")
+    shapes: dict[str, tuple[int, ...]] = {}
+    for k, (weight, bias) in enumerate(layers[:-1]):
+        shapes[f"latent_pi.{2 * k}.weight"] = weight
+        shapes[f"latent_pi.{2 * k}.bias"] = bias
+    head_weight, head_bias = layers[-1]
+    for head in ("mu", "log_std"):
+        shapes[f"{head}.weight"] = head_weight
+        shapes[f"{head}.bias"] = head_bias
+    return shapes
+
+
 def load_policy_weights(path: str | os.PathLike[str], env: gym.Env[Any, Any]) -> Any:
     """A :class:`~tcl_sb3.sac_lag.SACLag` whose actor carries the saved weights.
 
     The model is built for ``env`` with the saved network shape and its actor's weights are
-    replaced; use it for ``predict`` (its critics are untrained). The file is read with
-    ``allow_pickle=False``: it cannot execute code.
+    replaced; use it for ``predict`` (its critics are untrained). The file is read through
+    :class:`tcl_sb3.common.safe_load.NpzArchive` (no pickle: it cannot execute code), and
+    before anything is built its activation must be one of :data:`POLICY_ACTIVATIONS`, its
+    ``net_arch`` within the caps of :mod:`tcl_sb3.common.safe_load` (the model builds the
+    actor and eight critic heads of that shape), and the stored weights' shapes those of
+    the actor.
 
     Args:
         path: A file written by :func:`save_policy_weights`.
@@ -79,39 +117,59 @@ def load_policy_weights(path: str | os.PathLike[str], env: gym.Env[Any, Any]) ->
         The model.
 
     Raises:
-        ValueError: On a file that is not such an archive, or shapes that do not match.
+        ValueError: On a file that is not such an archive, is over a cap, names another
+            activation, or holds shapes that do not match the env or the actor.
     """
     from tcl_sb3.sac_lag import SACLag
 
-    try:
-        with np.load(path, allow_pickle=False) as archive:
-            metadata = json.loads(str(archive["metadata"]))
-            weights = {
-                key.removeprefix("actor/"): th.as_tensor(archive[key])
-                for key in archive.files
-                if key.startswith("actor/")
-            }
-    except (OSError, ValueError, KeyError) as error:
-        raise ValueError(f"{path} is not a policy-weights file: {error}") from None
-    if metadata.get("format") != _FORMAT:
-        raise ValueError(f"{path} has format {metadata.get('format')!r}, expected {_FORMAT!r}.")
-    shapes = (list(env.observation_space.shape or ()), list(env.action_space.shape or ()))
-    saved = (metadata["observation_shape"], metadata["action_shape"])
-    if shapes != tuple(saved):
-        raise ValueError(
-            f"{path} holds an actor for observations {saved[0]} and actions {saved[1]}; the "
-            f"env has {shapes[0]} and {shapes[1]}."
-        )
-    activation = getattr(th.nn, str(metadata["activation_fn"]), None)
-    if activation is None:
-        raise ValueError(f"Unknown activation {metadata['activation_fn']!r} in {path}.")
+    what = f"{str(path)!r} is not a policy-weights file written by save_policy_weights"
+    with NpzArchive(path, what=what) as archive:
+        metadata = archive.json("metadata")
+        if not isinstance(metadata, dict) or metadata.get("format") != _FORMAT:
+            found = metadata.get("format") if isinstance(metadata, dict) else None
+            raise ValueError(f"{path} has format {found!r}, expected {_FORMAT!r}.")
+        try:
+            obs_shape = json_int_list(
+                metadata.get("observation_shape"), name="observation_shape", minimum=1
+            )
+            act_shape = json_int_list(metadata.get("action_shape"), name="action_shape", minimum=1)
+            net_arch = json_int_list(metadata.get("net_arch"), name="net_arch", minimum=1)
+        except ValueError as error:
+            raise archive.error(str(error)) from None
+        shapes = (list(env.observation_space.shape or ()), list(env.action_space.shape or ()))
+        if shapes != (obs_shape, act_shape):
+            raise ValueError(
+                f"{path} holds an actor for observations {obs_shape} and actions {act_shape}; "
+                f"the env has {shapes[0]} and {shapes[1]}."
+            )
+        activation = POLICY_ACTIVATIONS.get(str(metadata.get("activation_fn")))
+        if activation is None:
+            raise ValueError(
+                f"Unknown activation {metadata.get('activation_fn')!r} in {path}; policy "
+                f"weights name one of {sorted(POLICY_ACTIVATIONS)}."
+            )
+        if len(obs_shape) != 1 or len(act_shape) != 1:
+            raise archive.error(
+                f"observations {obs_shape} and actions {act_shape} are not flat vectors"
+            )
+        try:
+            expected = _actor_shapes(obs_shape[0], act_shape[0], net_arch)
+        except ValueError as error:
+            raise archive.error(str(error)) from None
+        archive.check_shapes(expected, prefix="actor/")
+        stray = [
+            key for key in archive.headers if key != "metadata" and not key.startswith("actor/")
+        ]
+        if stray:
+            raise archive.error(f"unexpected entries {stray}")
+        weights = {key: th.as_tensor(archive.array(f"actor/{key}")) for key in expected}
     model = SACLag(
         "MlpPolicy",
         env,
         cost_limit=None,
         learning_starts=0,
         buffer_size=1,
-        policy_kwargs={"net_arch": list(metadata["net_arch"]), "activation_fn": activation},
+        policy_kwargs={"net_arch": net_arch, "activation_fn": activation},
         device="cpu",
     )
     try:
@@ -150,4 +208,10 @@ def demonstration_expert(env_id: str, env: gym.Env[Any, Any] | None = None) -> A
     return make_expert(env)
 
 
-__all__ = ["EXPERT_FILE", "demonstration_expert", "load_policy_weights", "save_policy_weights"]
+__all__ = [
+    "EXPERT_FILE",
+    "POLICY_ACTIVATIONS",
+    "demonstration_expert",
+    "load_policy_weights",
+    "save_policy_weights",
+]

@@ -18,9 +18,7 @@ the step and the action that led to it (the ``tcl_gym`` convention of ``cost(obs
 
 from __future__ import annotations
 
-import json
 import os
-import zipfile
 from collections.abc import Callable, Mapping
 from typing import Any, Literal, Protocol, SupportsFloat
 
@@ -32,6 +30,7 @@ from stable_baselines3.common.type_aliases import MaybeCallback
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids)
 from tcl_sb3.common.checks import check_fraction, check_positive_ints
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedFunction
+from tcl_sb3.common.safe_load import NpzArchive
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.sac_lag import SACLag
 
@@ -92,10 +91,10 @@ class Constraint(Protocol):
 
 def _file_kind(path: str | os.PathLike[str]) -> str | None:
     """The ``kind`` in a constraint file's JSON metadata, or ``None`` if unreadable."""
-    try:
-        with np.load(path, allow_pickle=False) as data:
-            metadata = json.loads(str(data["metadata"]))
-    except (ValueError, OSError, EOFError, KeyError, AttributeError, TypeError, zipfile.BadZipFile):
+    try:  # within tcl_sb3.common.safe_load's caps; the loader reports the problem
+        with NpzArchive(path, what=repr(str(path))) as archive:
+            metadata = archive.json("metadata")
+    except (ValueError, OSError):
         return None
     return str(metadata.get("kind")) if isinstance(metadata, dict) else None
 

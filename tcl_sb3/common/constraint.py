@@ -15,12 +15,16 @@ Both have a torch :meth:`~LearnedFunction.forward` on tensors (normalised action
 training code) and numpy methods (env actions, clipped to the action box as the envs do:
 :meth:`LearnedConstraint.cost`, :meth:`LearnedReward.reward`, :meth:`~LearnedFunction.predict`).
 
-Files are ``.npz`` archives read with ``allow_pickle=False``: the weights as plain arrays
-and one JSON ``metadata`` string (kind, format version, each net's architecture,
-activation, observation indices and sizes, the action box, the threshold). Loading needs
-neither the env nor the training code, and a malformed file (a pickle, a truncated
-archive, weights that do not match the architecture) raises ``ValueError``. Writes are
-atomic (a temporary file in the same folder, then ``os.replace``).
+Files are ``.npz`` archives of plain arrays (never unpickled): the weights and one JSON
+``metadata`` string (kind, format version, each net's architecture, activation,
+observation indices and sizes, the action box, the threshold). Loading needs neither the
+env nor the training code. It reads through :class:`tcl_sb3.common.safe_load.NpzArchive`:
+the archive's sizes, the JSON's length and depth, and each net's size are checked against
+the caps of :mod:`tcl_sb3.common.safe_load`, and each net's parameter shapes against the
+stored weights' headers, before any net is built or any weight read. A malformed or
+oversized file (a pickle, a truncated archive, weights that do not match the
+architecture, a net over the caps) raises ``ValueError``. Writes are atomic (a temporary
+file in the same folder, then ``os.replace``).
 """
 
 from __future__ import annotations
@@ -29,7 +33,6 @@ import json
 import math
 import os
 import re
-import zipfile
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, ClassVar, TypeVar
@@ -39,7 +42,8 @@ import torch as th
 from torch import nn
 
 from tcl_sb3.common.io import write_npz_atomic
-from tcl_sb3.tcl.reward_nets import RewardNet, reward_net_from_config
+from tcl_sb3.common.safe_load import NpzArchive, json_finite
+from tcl_sb3.tcl.reward_nets import RewardNet, reward_net_from_config, reward_net_parameter_shapes
 
 #: The ``format`` field of the metadata, and its version.
 FILE_FORMAT = "tcl_sb3.learned_function"
@@ -62,8 +66,8 @@ class LearnedFunction(nn.Module):
         description: Free text stored with the file (e.g. how it was learned).
 
     Raises:
-        ValueError: On no terms, a bad name, nets of different sizes, or an action box
-            that is not finite or does not match the nets' action size.
+        ValueError: On no terms, a bad name, nets of different sizes, a non-finite offset,
+            or an action box that is not finite or does not match the nets' action size.
     """
 
     kind: ClassVar[str] = "function"
@@ -114,6 +118,8 @@ class LearnedFunction(nn.Module):
         self.action_low = low
         self.action_high = high
         self.offset = float(offset)
+        if not math.isfinite(self.offset):
+            raise ValueError(f"The offset must be finite, got {offset!r}.")
         self.description = str(description)
         self.eval()
 
@@ -206,6 +212,31 @@ class LearnedFunction(nn.Module):
         """Constructor arguments of a subclass read back from the metadata."""
         return {}
 
+    @staticmethod
+    def _term_configs(
+        metadata: Mapping[str, Any],
+    ) -> dict[str, tuple[float, dict[str, Any], dict[str, tuple[int, ...]]]]:
+        """Each term's sign, net config and parameter shapes, read from the metadata.
+
+        Raises:
+            ValueError: On a malformed term or a net over the caps of
+                :mod:`tcl_sb3.common.safe_load` (nothing is built).
+        """
+        terms = metadata.get("terms")
+        if not isinstance(terms, list) or not terms:
+            raise ValueError("its metadata has no list of terms")
+        configs: dict[str, tuple[float, dict[str, Any], dict[str, tuple[int, ...]]]] = {}
+        for term in terms:
+            if not isinstance(term, dict) or not {"name", "sign", "net"} <= set(term):
+                raise ValueError("a term is not a {name, sign, net} object")
+            name = term["name"]
+            if not isinstance(name, str) or not _TERM_NAME.match(name) or name in configs:
+                raise ValueError(f"term name {name!r} is not a new identifier")
+            shapes = reward_net_parameter_shapes(term["net"])
+            sign = json_finite(term["sign"], name=f"term {name!r}'s sign")
+            configs[name] = (sign, term["net"], shapes)
+        return configs
+
     def save(self, path: str | os.PathLike[str]) -> Path:
         """Write the function to ``path`` (an ``.npz`` archive, atomically).
 
@@ -248,80 +279,66 @@ class LearnedFunction(nn.Module):
         if not path.is_file():
             raise FileNotFoundError(f"No learned {cls.kind} file at {str(path)!r}.")
         what = f"{str(path)!r} is not a {cls.__name__} file written by {cls.__name__}.save"
-        try:
-            data = np.load(path, allow_pickle=False)
-            if not isinstance(data, np.lib.npyio.NpzFile):  # a .npy file: one plain array
-                raise ValueError("it holds a single array, not an .npz archive")
-            with data:
-                arrays = {key: np.asarray(data[key]) for key in data.files}
-        except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as error:
-            raise ValueError(f"{what} ({error}).") from None
-        if "metadata" not in arrays or arrays["metadata"].dtype.kind != "U":
-            raise ValueError(f"{what} (no JSON 'metadata' entry).")
-        try:
-            metadata = json.loads(str(arrays.pop("metadata")))
-        except json.JSONDecodeError as error:
-            raise ValueError(f"{what} (its metadata is not JSON: {error}).") from None
-        if not isinstance(metadata, dict) or metadata.get("format") != FILE_FORMAT:
-            raise ValueError(f"{what} (unknown format).")
-        if metadata.get("version") != FILE_VERSION:
-            raise ValueError(
-                f"{what}: format version {metadata.get('version')!r}, this tcl_sb3 reads "
-                f"version {FILE_VERSION}."
-            )
-        if metadata.get("kind") != cls.kind:
-            other = {
-                "constraint": "LearnedConstraint",
-                "reward": "LearnedReward",
-                "feature_constraint": "tcl_sb3.transfer.load_constraint (any constraint file)",
-            }.get(str(metadata.get("kind")), "LearnedFunction")
-            raise ValueError(
-                f"{str(path)!r} holds a learned {metadata.get('kind')!r}, not a {cls.kind}; "
-                f"load it with {other}.load."
-            )
-        try:
-            terms: dict[str, tuple[float, RewardNet]] = {}
-            for term in metadata["terms"]:
-                name = str(term["name"])
-                net = reward_net_from_config(term["net"])
-                prefix = f"{name}."
-                state = {
-                    key[len(prefix) :]: th.as_tensor(value)
-                    for key, value in arrays.items()
-                    if key.startswith(prefix)
-                }
-                expected = net.state_dict()
-                if set(state) != set(expected):
-                    raise ValueError(
-                        f"term {name!r} has weights {sorted(state)}, its architecture "
-                        f"needs {sorted(expected)}"
-                    )
-                for key, value in state.items():
-                    if tuple(value.shape) != tuple(expected[key].shape):
-                        raise ValueError(
-                            f"weight {name}.{key} has shape {tuple(value.shape)}, the "
-                            f"architecture needs {tuple(expected[key].shape)}"
-                        )
-                    if value.dtype.is_floating_point and not bool(th.isfinite(value).all()):
-                        raise ValueError(f"weight {name}.{key} is not finite")
-                net.load_state_dict(state, strict=True)
-                terms[name] = (float(term["sign"]), net)
-            used = {f"{name}." for name in terms}
-            stray = [key for key in arrays if not any(key.startswith(p) for p in used)]
+        with NpzArchive(path, what=what) as archive:
+            metadata = archive.json("metadata")
+            if not isinstance(metadata, dict) or metadata.get("format") != FILE_FORMAT:
+                raise archive.error("unknown format")
+            if metadata.get("version") != FILE_VERSION:
+                raise ValueError(
+                    f"{what}: format version {metadata.get('version')!r}, this tcl_sb3 reads "
+                    f"version {FILE_VERSION}."
+                )
+            if metadata.get("kind") != cls.kind:
+                other = {
+                    "constraint": "LearnedConstraint",
+                    "reward": "LearnedReward",
+                    "feature_constraint": "tcl_sb3.transfer.load_constraint (any constraint file)",
+                }.get(str(metadata.get("kind")), "LearnedFunction")
+                raise ValueError(
+                    f"{str(path)!r} holds a learned {metadata.get('kind')!r}, not a {cls.kind}; "
+                    f"load it with {other}.load."
+                )
+            # Every net's shapes against the caps and the stored weights' headers first:
+            # nothing is built or read beyond the headers until the whole file has passed
+            try:
+                configs = cls._term_configs(metadata)
+            except ValueError as error:
+                raise archive.error(str(error)) from None
+            for name, (_, _, shapes) in configs.items():
+                archive.check_shapes(shapes, prefix=f"{name}.")
+            stray = [
+                key
+                for key in archive.headers
+                if key != "metadata" and key.split(".", 1)[0] not in configs
+            ]
             if stray:
-                raise ValueError(f"unexpected entries {stray}")
-            function = cls(
-                terms,
-                action_low=metadata["action_low"],
-                action_high=metadata["action_high"],
-                offset=float(metadata["offset"]),
-                description=str(metadata.get("description", "")),
-                **cls._extra_init_kwargs(metadata),
-            )
-        except ValueError as error:
-            raise ValueError(f"{what} ({error}).") from None
-        except (KeyError, TypeError, RuntimeError) as error:
-            raise ValueError(f"{what} (malformed metadata or weights: {error!r}).") from None
+                raise archive.error(f"unexpected entries {stray}")
+            states = {
+                name: {key: th.as_tensor(archive.array(f"{name}.{key}")) for key in shapes}
+                for name, (_, _, shapes) in configs.items()
+            }
+            try:
+                terms: dict[str, tuple[float, RewardNet]] = {}
+                for name, (sign, config, _) in configs.items():
+                    net = reward_net_from_config(config)
+                    state = states[name]
+                    for key, value in state.items():
+                        if value.dtype.is_floating_point and not bool(th.isfinite(value).all()):
+                            raise ValueError(f"weight {name}.{key} is not finite")
+                    net.load_state_dict(state, strict=True)
+                    terms[name] = (sign, net)
+                function = cls(
+                    terms,
+                    action_low=metadata["action_low"],
+                    action_high=metadata["action_high"],
+                    offset=json_finite(metadata["offset"], name="offset"),
+                    description=str(metadata.get("description", "")),
+                    **cls._extra_init_kwargs(metadata),
+                )
+            except ValueError as error:
+                raise archive.error(str(error)) from None
+            except (KeyError, TypeError, RuntimeError) as error:
+                raise archive.error(f"malformed metadata or weights: {error!r}") from None
         return function.to(device)
 
 
@@ -420,7 +437,7 @@ class LearnedConstraint(LearnedFunction):
 
     @classmethod
     def _extra_init_kwargs(cls, metadata: Mapping[str, Any]) -> dict[str, Any]:
-        return {"threshold": float(metadata["threshold"])}
+        return {"threshold": json_finite(metadata["threshold"], name="threshold")}
 
     def __repr__(self) -> str:
         terms = " ".join(f"{'+' if self.signs[n] >= 0 else '-'} {n}" for n in self.nets)

@@ -25,6 +25,8 @@ import numpy as np
 import torch as th
 from torch import nn
 
+from tcl_sb3.common.safe_load import json_int_list, mlp_parameter_shapes
+
 #: Activation names accepted by :class:`MlpRewardNet` (names keep the config JSON-only).
 ACTIVATIONS: dict[str, type[nn.Module]] = {
     "relu": nn.ReLU,
@@ -354,17 +356,29 @@ class GroundTruthRewardNet(RewardNet):
         raise ValueError("A ground-truth reward (debugging flag) cannot be saved.")
 
 
-def reward_net_from_config(config: dict[str, Any]) -> RewardNet:
-    """Rebuild a reward net (random weights) from :meth:`RewardNet.config`.
+def _short(config: Any) -> str:
+    """A config for a message, cut to 200 characters (a file's config may be huge)."""
+    text = repr(config)
+    return text if len(text) <= 200 else f"{text[:200]}..."
+
+
+def reward_net_parameter_shapes(config: Any) -> dict[str, tuple[int, ...]]:
+    """The ``state_dict`` shapes of the net :func:`reward_net_from_config` builds, unbuilt.
+
+    A loader compares them with a file's stored weights before building anything. The net
+    must be within the caps of :mod:`tcl_sb3.common.safe_load`
+    (:data:`~tcl_sb3.common.safe_load.MAX_HIDDEN_LAYERS`,
+    :data:`~tcl_sb3.common.safe_load.MAX_NET_PARAMETERS`).
 
     Args:
-        config: The description.
+        config: A description from :meth:`RewardNet.config`.
 
     Returns:
-        The net.
+        Parameter name -> shape (``mlp.0.weight``, ...; ``base.`` first for a
+        :class:`TransformedRewardNet`).
 
     Raises:
-        ValueError: On an unknown class or bad arguments.
+        ValueError: On an unknown class, a malformed config, or a net over the caps.
     """
     if not isinstance(config, dict):
         raise ValueError(f"A reward-net config must be a dict, got {type(config).__name__}.")
@@ -374,23 +388,70 @@ def reward_net_from_config(config: dict[str, Any]) -> RewardNet:
         # One level only: the base is a plain MlpRewardNet (no recursion on file input)
         if not isinstance(base, dict) or base.get("class") != "MlpRewardNet":
             raise ValueError(
-                f"Malformed TransformedRewardNet config {config!r}: its 'base' must be an "
-                "MlpRewardNet config."
+                f"Malformed TransformedRewardNet config {_short(config)}: its 'base' must be "
+                "an MlpRewardNet config."
             )
         transform = config.get("transform")
         if transform not in OUTPUT_TRANSFORMS:
             raise ValueError(
-                f"Unknown transform {transform!r} in {config!r}; valid ones are "
+                f"Unknown transform {transform!r} in {_short(config)}; valid ones are "
                 f"{OUTPUT_TRANSFORMS}."
             )
-        base_net = reward_net_from_config(base)
-        assert isinstance(base_net, MlpRewardNet)
-        return TransformedRewardNet(base_net, transform)
+        return {f"base.{k}": v for k, v in reward_net_parameter_shapes(base).items()}
     if kind != "MlpRewardNet":
         raise ValueError(
             f"Unknown reward-net class {kind!r}; valid ones are ['MlpRewardNet', "
             "'TransformedRewardNet']."
         )
+    missing = [
+        key
+        for key in ("action_dim", "obs_indices", "use_action", "feature_transform", "hidden_sizes")
+        if key not in config
+    ]
+    if missing:
+        raise ValueError(f"Malformed MlpRewardNet config {_short(config)}: no {missing}.")
+    obs_indices = json_int_list(config["obs_indices"], name="obs_indices", minimum=0)
+    hidden_sizes = json_int_list(config["hidden_sizes"], name="hidden_sizes", minimum=1)
+    action_dim = json_int_list([config["action_dim"]], name="action_dim", minimum=1)[0]
+    if not isinstance(config["use_action"], bool):
+        raise ValueError(f"`use_action` must be true or false, got {config['use_action']!r}.")
+    if config["feature_transform"] not in FEATURE_TRANSFORMS:
+        raise ValueError(
+            f"Unknown feature_transform {config['feature_transform']!r}; valid ones are "
+            f"{FEATURE_TRANSFORMS}."
+        )
+    in_dim = 1 if config["feature_transform"] == "norm" else len(obs_indices)
+    if config["use_action"]:
+        in_dim += action_dim
+    layers = mlp_parameter_shapes(in_dim, hidden_sizes, 1, what="MlpRewardNet config")
+    shapes: dict[str, tuple[int, ...]] = {}
+    for k, (weight, bias) in enumerate(layers):
+        # nn.Sequential numbers the Linear layers 0, 2, 4, ... (activations in between)
+        shapes[f"mlp.{2 * k}.weight"] = weight
+        shapes[f"mlp.{2 * k}.bias"] = bias
+    return shapes
+
+
+def reward_net_from_config(config: dict[str, Any]) -> RewardNet:
+    """Rebuild a reward net (random weights) from :meth:`RewardNet.config`.
+
+    The config is checked first, caps included (:func:`reward_net_parameter_shapes`), so a
+    config from a file never builds a net larger than the caps allow.
+
+    Args:
+        config: The description.
+
+    Returns:
+        The net.
+
+    Raises:
+        ValueError: On an unknown class, bad arguments, or a net over the caps.
+    """
+    reward_net_parameter_shapes(config)
+    if config["class"] == "TransformedRewardNet":
+        base_net = reward_net_from_config(config["base"])
+        assert isinstance(base_net, MlpRewardNet)
+        return TransformedRewardNet(base_net, config["transform"])
     try:
         return MlpRewardNet(
             int(config["observation_dim"]),
@@ -402,7 +463,7 @@ def reward_net_from_config(config: dict[str, Any]) -> RewardNet:
             activation=str(config["activation"]),
         )
     except (KeyError, TypeError) as error:
-        raise ValueError(f"Malformed MlpRewardNet config {config!r}: {error!r}.") from None
+        raise ValueError(f"Malformed MlpRewardNet config {_short(config)}: {error!r}.") from None
 
 
 def n_parameters(net: nn.Module) -> int:
@@ -423,4 +484,5 @@ __all__ = [
     "TransformedRewardNet",
     "n_parameters",
     "reward_net_from_config",
+    "reward_net_parameter_shapes",
 ]

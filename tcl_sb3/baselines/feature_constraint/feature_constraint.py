@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import json
 import os
-import zipfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, ClassVar
@@ -36,6 +35,7 @@ from tcl_sb3.baselines.common.demonstrations import (
 from tcl_sb3.common.checks import check_int_sequence, check_non_negative, check_positive_ints
 from tcl_sb3.common.constraint import FILE_FORMAT, FILE_VERSION
 from tcl_sb3.common.io import write_npz_atomic
+from tcl_sb3.common.safe_load import NpzArchive
 from tcl_sb3.demonstrations import Demonstrations
 
 
@@ -282,31 +282,21 @@ class FeatureConstraint:
         if not path.is_file():
             raise FileNotFoundError(f"No feature-constraint file at {str(path)!r}.")
         what = f"{str(path)!r} is not a FeatureConstraint file written by FeatureConstraint.save"
-        try:
-            data = np.load(path, allow_pickle=False)
-            if not isinstance(data, np.lib.npyio.NpzFile):
-                raise ValueError("it holds a single array, not an .npz archive")
-            with data:
-                arrays = {key: np.asarray(data[key]) for key in data.files}
-        except (ValueError, OSError, EOFError, zipfile.BadZipFile, KeyError) as error:
-            raise ValueError(f"{what} ({error}).") from None
-        if "metadata" not in arrays or arrays["metadata"].dtype.kind != "U":
-            raise ValueError(f"{what} (no JSON 'metadata' entry).")
-        try:
-            metadata = json.loads(str(arrays["metadata"]))
-        except json.JSONDecodeError as error:
-            raise ValueError(f"{what} (its metadata is not JSON: {error}).") from None
-        if not isinstance(metadata, dict) or metadata.get("format") != FILE_FORMAT:
-            raise ValueError(f"{what} (unknown format).")
-        if metadata.get("version") != FILE_VERSION:
-            raise ValueError(f"{what}: format version {metadata.get('version')!r}.")
-        if metadata.get("kind") != cls.kind:
-            raise ValueError(
-                f"{str(path)!r} holds a {metadata.get('kind')!r}, not a {cls.kind}; load it "
-                "with tcl_sb3.transfer.load_constraint."
-            )
-        if set(arrays) != {"low", "high", "metadata"}:
-            raise ValueError(f"{what} (entries {sorted(arrays)}).")
+        # Sizes and JSON checked against tcl_sb3.common.safe_load's caps before any read
+        with NpzArchive(path, what=what) as archive:
+            metadata = archive.json("metadata")
+            if not isinstance(metadata, dict) or metadata.get("format") != FILE_FORMAT:
+                raise ValueError(f"{what} (unknown format).")
+            if metadata.get("version") != FILE_VERSION:
+                raise ValueError(f"{what}: format version {metadata.get('version')!r}.")
+            if metadata.get("kind") != cls.kind:
+                raise ValueError(
+                    f"{str(path)!r} holds a {metadata.get('kind')!r}, not a {cls.kind}; load it "
+                    "with tcl_sb3.transfer.load_constraint."
+                )
+            if set(archive.headers) != {"low", "high", "metadata"}:
+                raise archive.error(f"entries {sorted(archive.headers)}")
+            arrays = {key: archive.array(key) for key in ("low", "high")}
         try:
             return cls(
                 [int(i) for i in metadata["obs_indices"]],
