@@ -3,7 +3,7 @@
 * :data:`Trajectory`, :data:`TrajectoryWithRew`, :data:`Transitions`: imitation's classes
   when imitation is installed, look-alikes otherwise (:mod:`.types`).
 * :func:`save` / :func:`load`: imitation's on-disk format, both ways, loaded without
-  executing code (:mod:`.serialize`).
+  executing code and saved without losing data (:mod:`.serialize`).
 * :func:`collect_demonstrations`: record episodes of any policy with their ``info``.
 * :func:`load_demonstrations`: the demonstrations shipped with the package for an env id,
   and :func:`demonstration_record` for how they were made.
@@ -15,7 +15,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Callable, Sequence
 from importlib import resources
@@ -26,8 +25,9 @@ import gymnasium as gym
 import numpy as np
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
+from tcl_sb3.common.safe_load import read_json_file
 from tcl_sb3.demonstrations.collect import CollectionRecord, collect_demonstrations
-from tcl_sb3.demonstrations.serialize import decode_info, encode_info, load, save
+from tcl_sb3.demonstrations.serialize import MARKER, decode_info, encode_info, load, save
 from tcl_sb3.demonstrations.types import (
     HAVE_IMITATION,
     Trajectory,
@@ -80,7 +80,9 @@ def demonstration_record(env_id: str) -> dict[str, Any]:
     path = shipped_directory(env_id) / "record.json"
     if not path.exists():
         raise ValueError(f"No demonstrations are shipped for {env_id!r}.")
-    record: dict[str, Any] = json.loads(path.read_text())
+    record = read_json_file(path)
+    if not isinstance(record, dict):
+        raise ValueError(f"{path} is not a JSON object.")
     return record
 
 
@@ -179,6 +181,7 @@ def mirror_demonstrations(demos: Demonstrations, env: Any) -> TransitionsLike:
 
 __all__ = [
     "HAVE_IMITATION",
+    "MARKER",
     "CollectionRecord",
     "Demonstrations",
     "Trajectory",
