@@ -7,7 +7,7 @@ from typing import Any
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import ContinuousCritic
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor, NatureCNN
 from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import SACPolicy
 from torch import nn
@@ -160,6 +160,43 @@ class SACLagPolicy(SACPolicy):
             return
         super().set_training_mode(mode)
         self.cost_critic.set_training_mode(mode)
+
+
+class CnnPolicy(SACLagPolicy):
+    """:class:`SACLagPolicy` on image observations: SB3's ``NatureCNN`` features extractor.
+
+    The counterpart of SB3's SAC ``CnnPolicy``: the actor, the reward critics and the cost
+    critics each read the image through a ``NatureCNN`` (shared with the actor only with
+    ``share_features_extractor=True``). The observation space must be an image ``Box``
+    (``uint8`` in ``[0, 255]``, at least 36 x 36 pixels; SB3 transposes channel-last images).
+
+    Args:
+        observation_space: Observation space (an image).
+        action_space: Action space.
+        lr_schedule: Learning-rate schedule of the networks.
+        net_arch: Architecture of the actor and critics after the features extractor.
+        features_extractor_class: Features extractor class (``NatureCNN``).
+        kwargs: The other arguments of :class:`SACLagPolicy`.
+    """
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        net_arch: list[int] | dict[str, list[int]] | None = None,
+        *,
+        features_extractor_class: type[BaseFeaturesExtractor] = NatureCNN,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            net_arch,
+            features_extractor_class=features_extractor_class,
+            **kwargs,
+        )
 
 
 MlpPolicy = SACLagPolicy

@@ -39,7 +39,7 @@ from tcl_sb3.common.io import write_sb3_atomic
 from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
 from tcl_sb3.demonstrations import Demonstrations, TransitionsLike, as_transitions
 from tcl_sb3.sac_lag.buffers import CostReplayBuffer, CostReplayBufferSamples
-from tcl_sb3.sac_lag.policies import MlpPolicy, SACLagPolicy
+from tcl_sb3.sac_lag.policies import CnnPolicy, MlpPolicy, SACLagPolicy
 
 SelfSACLag = TypeVar("SelfSACLag", bound="SACLag")
 
@@ -86,7 +86,9 @@ class SACLag(SAC):
     to change one piece.
 
     Args:
-        policy: The policy model (``"MlpPolicy"`` or a :class:`SACLagPolicy` subclass).
+        policy: The policy model: ``"MlpPolicy"``, ``"CnnPolicy"`` (image observations) or a
+            :class:`SACLagPolicy` subclass. Dict observations (SB3's ``"MultiInputPolicy"``)
+            are not supported: flatten them.
         env: The environment (a Gymnasium env, its id, or a ``VecEnv``). Its ``step`` must put
             the per-step cost in ``info["cost"]`` (not needed with ``cost_limit=None``).
         cost_limit: The threshold ``xi`` of the constraint, >= 0. Its unit follows
@@ -169,7 +171,10 @@ class SACLag(SAC):
             does not store costs.
     """
 
-    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {"MlpPolicy": MlpPolicy}
+    policy_aliases: ClassVar[dict[str, type[BasePolicy]]] = {
+        "MlpPolicy": MlpPolicy,
+        "CnnPolicy": CnnPolicy,
+    }
     policy: SACLagPolicy
     replay_buffer: CostReplayBuffer
     cost_critic: ContinuousCritic
@@ -334,6 +339,21 @@ class SACLag(SAC):
             self._setup_model()
 
     # ------------------------------------------------------------------ setup
+    def _get_policy_from_name(self, policy_name: str) -> type[BasePolicy]:
+        """The policy class of an alias, or a ``ValueError`` that lists the aliases."""
+        if policy_name in self.policy_aliases:
+            return self.policy_aliases[policy_name]
+        hint = (
+            " Dict observations are not supported: flatten them with "
+            "gymnasium.wrappers.FlattenObservation and pass 'MlpPolicy'."
+            if policy_name == "MultiInputPolicy"
+            else ""
+        )
+        raise ValueError(
+            f"{type(self).__name__} has no policy {policy_name!r}; pass one of "
+            f"{sorted(self.policy_aliases)} or a SACLagPolicy subclass.{hint}"
+        )
+
     @property
     def constrained(self) -> bool:
         """Whether the cost part is on (``cost_limit`` is not ``None``)."""
