@@ -125,3 +125,24 @@ def test_demonstration_labels_are_checked_as_stored() -> None:
     demo = make_trajectory(np.zeros((4, 1)), np.zeros((3, 1)), [{}] * 3, False, np.zeros(3))
     with pytest.raises(ValueError, match=r"costs.*float32"):
         SACLag("MlpPolicy", HugeLabels(ActionThresholdEnv()), demonstrations=[demo], **TINY)
+
+
+def test_tcl_reads_costs_through_the_same_check() -> None:
+    """TCL never trains on the env's cost, but it logs it: a bad one still stops it."""
+    from tcl_sb3 import TCL
+
+    env = CostAfter(gym.make("TCL/WallFollow-v0"), "1")
+    model = TCL(
+        "MlpPolicy",
+        env,
+        learning_starts=5,
+        batch_size=8,
+        buffer_size=100,
+        policy_kwargs=dict(net_arch=[8]),
+        reward_net_arch=(8,),
+        task_reward_net_arch=(8,),
+        seed=0,
+    )
+    with pytest.raises(ValueError, match=r"info\['cost'\] of env 0 must be a real number"):
+        model.learn(20)
+    assert isinstance(model.replay_buffer, CostReplayBuffer)
