@@ -17,9 +17,9 @@ allocates anything the file asks for:
   headers before it builds anything.
 
 A file over a cap, or malformed, raises ``ValueError`` naming the file, the cap and the
-fix. The caps are far above what tcl_sb3 writes (a constraint of two ``[64, 64]`` nets is
-a 40 KB archive of 13 entries with 1 KB of JSON) and far below what would exhaust a
-laptop; change them here if a trusted file of yours needs more.
+fix. The caps are far above what tcl_sb3 writes (TCL's constraint of two ``[64, 64]`` nets
+is a 46 KB archive of 13 entries with under 1 KB of JSON, nested 5 levels) and far below
+what would exhaust a laptop; raise them here if a trusted file of yours needs more.
 """
 
 from __future__ import annotations
@@ -44,8 +44,9 @@ MAX_NPZ_ENTRIES = 1024
 
 #: Most bytes of an ``.npz`` archive's entries once uncompressed, headers included, as the
 #: zip directory states them and as the npy headers declare (256 MiB; tcl_sb3's files are
-#: kilobytes). The nets a loader builds are checked against the stored weights' shapes, so
-#: this also bounds the memory of every net built from one file.
+#: kilobytes). A loader checks the nets it builds against the stored weights' shapes, so
+#: this also bounds the nets' parameters (a policy loader also builds untrained critics of
+#: the actor's shape, see :func:`tcl_sb3.experts.load_policy_weights`).
 MAX_NPZ_BYTES = 256 * 2**20
 
 #: Longest JSON text read from a file: a metadata entry, a dataset's ``state.json`` or
@@ -53,14 +54,15 @@ MAX_NPZ_BYTES = 256 * 2**20
 MAX_JSON_BYTES = 2**20
 
 #: Deepest nesting of JSON arrays and objects (tcl_sb3's metadata nests 5 levels; Python's
-#: parser recurses once per level, so depth is capped before parsing).
+#: parser recurses once per level, so the depth is checked before parsing).
 MAX_JSON_DEPTH = 64
 
 #: Most hidden layers of a network built from a file.
 MAX_HIDDEN_LAYERS = 16
 
-#: Most parameters of one network built from a file (2**22 = 4,194,304, 16 MiB of float32:
-#: a [2048, 2048] MLP; the paper's nets are [64, 64] to [256, 256], under 70,000).
+#: Most parameters of one network built from a file (2**22 = 4,194,304, 16 MiB of float32,
+#: e.g. a [1024, 1024, 1024] MLP; the paper's nets, [64, 64] to [256, 256], have under
+#: 70,000).
 MAX_NET_PARAMETERS = 2**22
 
 #: dtypes accepted for stored weights (what torch's float32 / float64 tensors save as).
@@ -147,7 +149,8 @@ def loads_json(
         raise _over_cap(
             what, f"JSON text of {len(text):,} characters", "MAX_JSON_BYTES", f"{max_bytes:,}"
         )
-    depth = json_depth(text)
+    # Depth <= the number of opening brackets: scan only text that could be too deep
+    depth = json_depth(text) if text.count("[") + text.count("{") > max_depth else 0
     if depth > max_depth:
         raise _over_cap(
             what, f"JSON nested {depth:,} levels deep", "MAX_JSON_DEPTH", str(max_depth)

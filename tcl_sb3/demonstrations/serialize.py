@@ -172,13 +172,14 @@ def _fsync_tree(directory: Path) -> None:
 
 
 def _fsync_directory(directory: Path) -> None:
+    """Flush a directory's entries (a rename into it) to disk where the platform can."""
     try:
         fd = os.open(directory, os.O_RDONLY)
     except OSError:  # a platform that cannot open directories (Windows)
         return
     try:
         os.fsync(fd)
-    except OSError:
+    except OSError:  # file systems that cannot sync a directory: the rename still holds
         pass
     finally:
         os.close(fd)
@@ -225,7 +226,7 @@ def _check_target(target: Path, overwrite: bool) -> None:
     shown = ", ".join(foreign[:5]) + (", ..." if len(foreign) > 5 else "")
     raise ValueError(
         f"Cannot save demonstrations to {str(target)!r}: it is a directory that is not a "
-        f"demonstrations dataset (it holds {shown or 'no dataset files'}), and save would "
+        f"demonstrations dataset (it holds {shown or 'an incomplete dataset'}), and save would "
         "delete it. Choose another path, or pass overwrite=True to replace the directory "
         "and everything in it."
     )
@@ -246,8 +247,9 @@ def _swap_in(new: Path, target: Path) -> None:
     if not target.exists():
         os.rename(new, target)
         return
-    if not any(target.iterdir()):
-        os.rename(new, target)  # over an empty directory: one atomic rename
+    if not any(target.iterdir()):  # an empty directory: nothing to keep
+        os.rmdir(target)
+        os.rename(new, target)
         return
     if _rename_exchange(new, target):
         return
@@ -297,7 +299,8 @@ def save(
     has_rews = [getattr(t, "rews", None) is not None for t in trajectories]
     if any(has_rews) and not all(has_rews):
         raise ValueError("Some trajectories have rewards and some do not; make them uniform.")
-    target = Path(os.path.realpath(path))  # a symlink's directory is replaced, not the link
+    given = Path(path)
+    target = Path(os.path.realpath(given))  # a symlink's directory is replaced, not the link
     _restore_backup(target)
     _check_target(target, overwrite)
     columns: dict[str, list[Any]] = {
@@ -334,7 +337,7 @@ def save(
         _fsync_directory(target.parent)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)  # the new one if the swap failed, else the old
-    return target
+    return given
 
 
 # ---------------------------------------------------------------------------- load
