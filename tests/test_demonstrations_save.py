@@ -204,3 +204,19 @@ def test_a_symlink_to_a_dataset_keeps_the_link(tmp_path: Path) -> None:
     link.symlink_to(real, target_is_directory=True)
     demos.save(link, trajs(1))
     assert link.is_symlink() and same(demos.load(real), trajs(1))
+
+
+def test_the_target_can_be_checked_before_any_work(tmp_path: Path) -> None:
+    """What a recorder calls before spending time on episodes: save's checks, no write."""
+    demos.check_save_target(tmp_path / "new")
+    demos.check_save_target(demos.save(tmp_path / "d", trajs(0)))
+    (tmp_path / "work").mkdir()
+    (tmp_path / "work" / "thesis.tex").write_text("x")
+    with pytest.raises(ValueError, match="overwrite=True"):
+        demos.check_save_target(tmp_path / "work")
+    demos.check_save_target(tmp_path / "work", overwrite=True)
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(ValueError, match="it is a file"):
+        demos.check_save_target(tmp_path / "file", overwrite=True)
+    assert listing(tmp_path) == ["d", "file", "work"]
+    assert listing(tmp_path / "work") == ["thesis.tex"]

@@ -27,7 +27,14 @@ import numpy as np
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
 from tcl_sb3.common.safe_load import read_json_file
 from tcl_sb3.demonstrations.collect import CollectionRecord, collect_demonstrations
-from tcl_sb3.demonstrations.serialize import MARKER, decode_info, encode_info, load, save
+from tcl_sb3.demonstrations.serialize import (
+    MARKER,
+    check_save_target,
+    decode_info,
+    encode_info,
+    load,
+    save,
+)
 from tcl_sb3.demonstrations.types import (
     HAVE_IMITATION,
     Trajectory,
@@ -190,6 +197,7 @@ __all__ = [
     "Transitions",
     "TransitionsLike",
     "as_transitions",
+    "check_save_target",
     "collect_demonstrations",
     "decode_info",
     "demonstration_record",

@@ -207,8 +207,24 @@ def _is_replaceable_dataset(directory: Path) -> bool:
     return isinstance(features, dict) and set(_COLUMNS) <= set(features)
 
 
-def _check_target(target: Path, overwrite: bool) -> None:
-    """Refuse a target whose replacement would lose something (see :func:`save`)."""
+def check_save_target(path: str | os.PathLike[str], *, overwrite: bool = False) -> None:
+    """Raise the ``ValueError`` :func:`save` would raise for ``path``, without writing.
+
+    For callers that do expensive work before saving (recording episodes) and want to fail
+    first. ``path`` is acceptable if it does not exist, is an empty directory or a
+    demonstrations dataset holding nothing else, or (with ``overwrite``) is any directory.
+
+    Args:
+        path: The directory :func:`save` would write.
+        overwrite: As for :func:`save`.
+
+    Raises:
+        ValueError: If ``path`` is a file, or a directory that is not a demonstrations
+            dataset (without ``overwrite``).
+    """
+    target = Path(os.path.realpath(path))
+    if not target.exists() and _backup_path(target).is_dir():
+        target = _backup_path(target)  # what save restores first
     if target.exists() and not target.is_dir():
         raise ValueError(
             f"Cannot save demonstrations to {str(target)!r}: it is a file, and demonstrations "
@@ -302,7 +318,7 @@ def save(
     given = Path(path)
     target = Path(os.path.realpath(given))  # a symlink's directory is replaced, not the link
     _restore_backup(target)
-    _check_target(target, overwrite)
+    check_save_target(target, overwrite=overwrite)
     columns: dict[str, list[Any]] = {
         "obs": [np.asarray(t.obs) for t in trajectories],
         "acts": [np.asarray(t.acts) for t in trajectories],
