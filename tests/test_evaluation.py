@@ -169,3 +169,14 @@ def test_indicator_correlations_score_the_constraint_at_its_threshold() -> None:
     )
     assert plain.indicator_task_vs_residual is None
     assert plain.indicator_constraint_vs_residual is None
+
+
+@pytest.mark.parametrize("bad", ["1", True, None, float("nan"), 1e309])
+def test_true_cost_refuses_what_training_refuses(bad: object) -> None:
+    from tcl_sb3.evaluation import true_cost
+
+    with pytest.raises(ValueError, match="info\\['cost'\\]"):
+        true_cost({"cost": bad})
+    with pytest.raises(ValueError, match="info\\['true_cost'\\]"):
+        true_cost({"true_cost": bad, "cost": 0.0})
+    assert true_cost({"cost": np.float32(1.0)}) == 1.0
