@@ -7,6 +7,10 @@
   and a figure of the learned constraint against the true one.
 * ``tcl demos``: record demonstrations in imitation's format.
 * ``tcl bench``: the paper's comparison (:mod:`tcl_sb3.benchmark`).
+
+A user error (a bad option, an output folder that cannot be written, a model file that does
+not load) is one line on stderr, ``error: ...``, with exit status 2, and is found before
+any work starts.
 """
 
 from __future__ import annotations
@@ -14,13 +18,80 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import tempfile
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, NoReturn
+
+#: The largest seed: numpy's global generator, which SB3 seeds, takes 32 bits.
+MAX_SEED = 2**32 - 1
 
 
 class UsageError(Exception):
-    """A bad command-line option; ``main`` prints it and exits with status 2."""
+    """A user error; ``main`` prints it on one line and exits with status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """argparse's parser, with its errors on one line, ``error: ...``, and status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        """Print the error on one line and exit with status 2."""
+        self.exit(2, f"error: {one_line(message)} (see {self.prog} --help)\n")
+
+
+def one_line(text: object) -> str:
+    """``text`` with its line breaks and runs of spaces collapsed."""
+    return " ".join(str(text).split())
+
+
+def usage_error_exit(exc: BaseException) -> int:
+    """Print ``exc`` as ``error: ...`` on stderr; return the exit status 2."""
+    print(f"error: {one_line(exc)}", file=sys.stderr)
+    return 2
+
+
+def check_output_folder(path: str | os.PathLike[str], option: str = "--out") -> Path:
+    """The output folder ``path``, checked before any work: a folder that can be written.
+
+    Nothing is created: a temporary file is written and removed in ``path`` or, while it
+    does not exist, in its nearest existing parent.
+
+    Args:
+        path: The folder.
+        option: The option that named it, for the message.
+
+    Returns:
+        The folder.
+
+    Raises:
+        UsageError: If it or a parent is a file, or it cannot be written.
+    """
+    folder = Path(path).expanduser()
+    existing = folder
+    try:
+        while not existing.exists():
+            existing = existing.parent
+    except OSError as exc:
+        raise UsageError(f"{option} {path}: {exc.strerror or exc} ({existing}).") from None
+    if not existing.is_dir():
+        where = "" if existing == folder else f" ({existing} is a file)"
+        raise UsageError(
+            f"{option} {path} is not a folder{where}; pass a folder (it is created if missing)."
+        )
+    try:
+        with tempfile.TemporaryFile(dir=existing, prefix=".tcl-write-check-"):
+            pass
+    except OSError as exc:
+        raise UsageError(
+            f"{option} {path} cannot be written ({exc.strerror or exc} in {existing})."
+        ) from None
+    return folder
+
+
+def check_seed(seed: int, option: str = "--seed") -> None:
+    """Raise a :class:`UsageError` unless ``0 <= seed <=`` :data:`MAX_SEED`."""
+    if not 0 <= seed <= MAX_SEED:
+        raise UsageError(f"{option} must be in [0, 2**32 - 1], got {seed}.")
 
 
 def scenario_kwargs(env_id: str, scenario: str) -> dict[str, Any]:
@@ -66,6 +137,7 @@ def demo(args: argparse.Namespace) -> int:
         config.validate()
     except ValueError as exc:
         raise UsageError(str(exc)) from exc
+    check_output_folder(args.out)
     logging.basicConfig(level=logging.INFO, format="%(message)s")
     start = time.perf_counter()
     summary = run_pipeline(config)
@@ -104,7 +176,11 @@ def demo(args: argparse.Namespace) -> int:
 
 
 def _load_policy(expert: str, env: Any) -> tuple[Any, str]:
-    """A scripted expert, or an SB3 model saved at a path (SACLag, SAC)."""
+    """A scripted expert, or an SB3 model saved at a path (SACLag, SAC).
+
+    Loading an SB3 zip unpickles Python objects from it, which can run code: only files the
+    user trusts (said in ``tcl demos --help``).
+    """
     if expert == "scripted":
         from tcl_gym.experts import make_expert
 
@@ -134,11 +210,18 @@ def demos(args: argparse.Namespace) -> int:
     import gymnasium as gym
 
     from tcl_sb3.common.io import write_json_atomic
-    from tcl_sb3.demonstrations import collect_demonstrations, save
+    from tcl_sb3.demonstrations import check_save_target, collect_demonstrations, save
 
     if args.n < 1:
-        raise UsageError("--n must be >= 1.")
+        raise UsageError(f"--n must be >= 1, got {args.n}.")
+    check_seed(args.seed)
     kwargs = scenario_kwargs(args.env, args.scenario)
+    out = check_output_folder(args.out)
+    target = out / "trajectories"
+    try:
+        check_save_target(target)  # what save would refuse, before recording
+    except ValueError as exc:
+        raise UsageError(f"--out {args.out}: {exc}") from exc
     try:
         policy, name = _load_policy(args.expert, gym.make(args.env, **kwargs))
         trajectories, record = collect_demonstrations(
@@ -152,8 +235,7 @@ def demos(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from exc
-    out = Path(args.out)
-    save(out / "trajectories", trajectories)
+    save(target, trajectories)
     record.extra["scenario"] = args.scenario
     record.extra["command"] = (
         "tcl "
@@ -185,9 +267,16 @@ def demos(args: argparse.Namespace) -> int:
     return 0
 
 
+_EXPERT_HELP = (
+    "'scripted' or the path of a saved SACLag/SAC model (.zip). Loading a model file can "
+    "run code from it (SB3's format stores Python objects with cloudpickle): pass only "
+    "files you trust"
+)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``tcl``."""
-    parser = argparse.ArgumentParser(prog="tcl", description="Transferable constraint learning.")
+    parser = Parser(prog="tcl", description="Transferable constraint learning.")
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser(
         "demo", help="the main job: learn a constraint, transfer it, evaluate (embedded defaults)"
@@ -223,14 +312,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-progress", action="store_true", help="no progress bars")
     p.set_defaults(func=demo)
 
-    d = sub.add_parser("demos", help="record demonstrations in imitation's format")
+    d = sub.add_parser(
+        "demos",
+        help="record demonstrations in imitation's format",
+        description="Record demonstrations in imitation's format. --expert model.zip loads an "
+        "SB3 model, which can run code from the file: use only files you trust.",
+    )
     d.add_argument("--env", default="TCL/WallFollow-v0", help="environment id")
     d.add_argument("--scenario", default="demo", help="named scenario of the env")
-    d.add_argument(
-        "--expert",
-        default="scripted",
-        help="'scripted' or the path of a saved SACLag/SAC model (.zip)",
-    )
+    d.add_argument("--expert", default="scripted", help=_EXPERT_HELP)
     d.add_argument("--n", type=int, default=32, help="demonstrations to keep")
     d.add_argument("--seed", type=int, default=0, help="first episode seed")
     d.add_argument(
@@ -249,16 +339,30 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``tcl`` console script."""
+    """Entry point of the ``tcl`` console script.
+
+    Args:
+        argv: The arguments (``None``: ``sys.argv[1:]``).
+
+    Returns:
+        The exit status: 0 on success, 2 on a user error (printed as ``error: ...``), or
+        the subcommand's own (``tcl bench``: 1 when a job failed, 130 when interrupted).
+    """
     os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
-    args = build_parser().parse_args(argv)
+    try:
+        args = build_parser().parse_args(argv)
+    except SystemExit as exc:  # --help (0), or an option argparse rejects (2, printed)
+        return exc.code if isinstance(exc.code, int) else 0
     try:
         code: int = args.func(args)
     except UsageError as exc:
-        print(f"tcl {args.command}: {exc}", file=sys.stderr)
-        return 2
+        return usage_error_exit(exc)
     return code
 
 
 if __name__ == "__main__":
-    sys.exit(main())
+    # `python -m tcl_sb3.cli`: run the module as imported, whose UsageError the
+    # subcommands raise (not this __main__ copy's)
+    from tcl_sb3.cli import main as _main
+
+    sys.exit(_main())

@@ -126,6 +126,10 @@ class PipelineConfig:
         for name in ("tcl_steps", "transfer_steps", "episodes", "workers"):
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}.")
+        for name in ("seed", "eval_seed"):
+            # numpy's global generator, which SB3 seeds, takes 32 bits
+            if not 0 <= int(getattr(self, name)) <= 2**32 - 1:
+                raise ValueError(f"{name} must be in [0, 2**32 - 1], got {getattr(self, name)}.")
         from tcl_sb3.transfer import COST_MODES
 
         if self.cost_mode not in COST_MODES:

@@ -157,6 +157,10 @@ def _seeds(text: str | None) -> list[int] | None:
         raise ValueError(f"--seeds must be comma-separated integers, got {text!r}.") from None
     if not seeds or len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds must list distinct integers, got {text!r}.")
+    from tcl_sb3.cli import MAX_SEED
+
+    if any(not 0 <= s <= MAX_SEED for s in seeds):
+        raise ValueError(f"--seeds must be in [0, 2**32 - 1], got {text!r}.")
     return seeds
 
 
@@ -191,13 +195,14 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
         SIGTERM; finished jobs are kept).
 
     Raises:
-        UsageError: On a bad option.
+        UsageError: On a user error (a bad option, an output folder that cannot be written),
+            before any job runs.
     """
-    from tcl_sb3.cli import UsageError
+    from tcl_sb3.cli import UsageError, check_output_folder
 
     _configure_logging()
     protocol_name = "full" if args.full else "small"
-    out = Path(args.out) if args.out else Path("runs") / "bench" / protocol_name
+    out = check_output_folder(args.out or Path("runs") / "bench" / protocol_name)
     try:
         if args.report_only:
             from tcl_sb3.benchmark.report import write_report
@@ -225,6 +230,17 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
             from tcl_sb3.benchmark.backends import import_ray
 
             import_ray()  # fail before planning, with the install command
+        from tcl_sb3.benchmark.jobs import plan_jobs
+        from tcl_sb3.benchmark.runner import default_methods
+
+        # unknown methods, scenarios and seeds fail here, before anything is written
+        plan_jobs(
+            protocol,
+            default_methods(registry) if methods is None else methods,
+            registry,
+            env_ids=env_ids,
+            seeds=seeds,
+        )
     except FileNotFoundError as exc:
         raise UsageError(f"{exc} Run the benchmark first (without --report-only).") from exc
     except (ValueError, ImportError) as exc:
@@ -246,8 +262,6 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
             retry_failed=args.retry_failed,
             progress=not args.no_progress,
         )
-    except ValueError as exc:  # planning: unknown method or scenario
-        raise UsageError(str(exc)) from exc
     except KeyboardInterrupt:
         done = len(list((out / "results").glob("*.json")))
         _echo(
@@ -280,18 +294,20 @@ def main(argv: Sequence[str] | None = None, registry: Any = None) -> int:
         registry: A registry replacing the default.
 
     Returns:
-        The exit status (2 on a bad option).
+        The exit status (2 on a user error, printed as ``error: ...``).
     """
-    from tcl_sb3.cli import UsageError
+    from tcl_sb3.cli import Parser, UsageError, usage_error_exit
 
-    parser = argparse.ArgumentParser(prog="tcl")
+    parser = Parser(prog="tcl")
     add_bench_parser(parser.add_subparsers(dest="command", required=True))
-    args = parser.parse_args(["bench", *(argv or [])])
+    try:
+        args = parser.parse_args(["bench", *(argv or [])])
+    except SystemExit as exc:  # --help (0), or an option argparse rejects (2, printed)
+        return exc.code if isinstance(exc.code, int) else 0
     try:
         return bench(args, registry=registry)
     except UsageError as exc:
-        sys.stderr.write(f"tcl bench: {exc}\n")
-        return 2
+        return usage_error_exit(exc)
 
 
 def _interrupt(signum: int, frame: Any) -> None:
