@@ -7,7 +7,9 @@ gives a failed result naming what happened, never a lost job.
 
 * :class:`LocalBackend` (``--backend local``, the default): ``workers=1`` runs the jobs one
   after the other in this process; more uses a :class:`concurrent.futures.ProcessPoolExecutor`
-  of fresh ``spawn`` processes (no state inherited from the parent, torch safe).
+  of fresh processes (``forkserver``, else ``spawn``: no state inherited from the parent,
+  torch safe). The workers end with the process that started them, however it ends
+  (``kill -9`` included): see :func:`end_with_parent`.
 * :class:`RayBackend` (``--backend ray``): one Ray task per job (1 CPU each), on a local
   Ray started with ``workers`` CPUs, or on an existing cluster (``address``, e.g.
   ``"ray://head:10001"`` or ``"auto"``). Ray is imported only here; without it the error
@@ -21,7 +23,12 @@ import abc
 import logging
 import multiprocessing
 import os
+import select
+import signal
+import sys
 import tempfile
+import threading
+import time
 import traceback
 from collections.abc import Callable, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -149,6 +156,76 @@ def _mp_context() -> Any:
     return multiprocessing.get_context("spawn")
 
 
+#: ``prctl`` option that sends a signal to this process when its parent ends (linux/prctl.h).
+_PR_SET_PDEATHSIG = 1
+
+
+def end_with_parent(parent_pid: int) -> None:
+    """Initializer of a pool worker: the worker ends when process ``parent_pid`` ends.
+
+    A pool's workers are children of the fork server, not of the benchmark process, and
+    they keep the fork server and multiprocessing's resource tracker alive. So that a
+    ``kill -9`` of the benchmark leaves no process training, each worker watches the
+    benchmark process itself, on Linux through a pidfd (woken at once when it ends), on
+    other POSIX systems by polling it every second (on Windows it is not watched), and
+    exits when it is gone; the fork server and the resource tracker then end too. On Linux
+    the worker also gets ``SIGKILL`` when its direct parent (the fork server, or the
+    benchmark under ``spawn``) ends (``PR_SET_PDEATHSIG``).
+
+    Args:
+        parent_pid: The benchmark process.
+    """
+    try:
+        if sys.platform.startswith("linux"):
+            _kill_on_parent_death()
+        _watch_process(parent_pid)
+    except Exception:  # a failing initializer would break the pool: run unwatched instead
+        logger.warning("cannot watch the benchmark process %d", parent_pid, exc_info=True)
+
+
+def _kill_on_parent_death() -> None:
+    import ctypes
+
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(_PR_SET_PDEATHSIG, signal.SIGKILL, 0, 0, 0) != 0:
+        raise OSError(ctypes.get_errno(), "prctl(PR_SET_PDEATHSIG) failed")
+
+
+def _watch_process(pid: int) -> None:
+    """End this process (from a daemon thread) once process ``pid`` has ended (POSIX)."""
+    try:
+        pidfd = os.pidfd_open(pid)
+    except ProcessLookupError:  # already gone
+        os._exit(1)
+    except (AttributeError, OSError):  # not Linux >= 5.3
+        if os.name != "posix":
+            logger.warning("workers are not tied to the benchmark process on %s", sys.platform)
+            return
+        pidfd = -1
+    if pidfd < 0 and not _alive(pid):
+        os._exit(1)
+
+    def watch() -> None:
+        if pidfd >= 0:
+            select.select([pidfd], [], [])  # readable once the process has ended
+        else:
+            while _alive(pid):
+                time.sleep(1.0)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="tcl-bench-watch-parent", daemon=True).start()
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)  # POSIX: signal 0 only checks that the process exists
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def _run_marked(job: Job, markers: Path) -> dict[str, Any]:
     """:func:`run_job` in a pool worker, with a marker file while it runs."""
     marker = markers / job.key
@@ -163,7 +240,12 @@ def _run_pool(
 ) -> list[Job]:
     """Run jobs on a fresh pool; return those lost to a dead worker (not reported)."""
     context = _mp_context()
-    executor = ProcessPoolExecutor(max_workers=min(workers, len(jobs)), mp_context=context)
+    executor = ProcessPoolExecutor(
+        max_workers=min(workers, len(jobs)),
+        mp_context=context,
+        initializer=end_with_parent,
+        initargs=(os.getpid(),),
+    )
     futures: dict[Future[dict[str, Any]], Job] = {}
     lost: list[Job] = []
     try:
@@ -303,6 +385,7 @@ __all__ = [
     "RayBackend",
     "ResultCallback",
     "default_workers",
+    "end_with_parent",
     "import_ray",
     "make_backend",
 ]

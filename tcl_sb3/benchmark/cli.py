@@ -74,7 +74,10 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
     )
     p.add_argument("--ray-address", default=None, help="address of an existing Ray cluster")
     p.add_argument(
-        "--out", default=None, help="output folder (default: runs/bench/small or runs/bench/full)"
+        "--out",
+        default=None,
+        help="output folder (default: runs/bench/small or runs/bench/full); one run at a time "
+        "uses it (a lock file)",
     )
     p.add_argument("--retry-failed", action="store_true", help="rerun jobs that failed before")
     p.add_argument(
@@ -195,8 +198,8 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
         SIGTERM; finished jobs are kept).
 
     Raises:
-        UsageError: On a user error (a bad option, an output folder that cannot be written),
-            before any job runs.
+        UsageError: On a user error (a bad option, an output folder that cannot be written or
+            that another run is using), before any job runs.
     """
     from tcl_sb3.cli import UsageError, check_output_folder
 
@@ -247,6 +250,7 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
         raise UsageError(str(exc)) from exc
 
     from tcl_sb3.benchmark.runner import run_benchmark
+    from tcl_sb3.benchmark.store import FolderInUse
 
     # SIGTERM (kill, a batch scheduler) stops like Ctrl-C: workers stopped, results kept
     previous = signal.signal(signal.SIGTERM, _interrupt)
@@ -262,6 +266,8 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
             retry_failed=args.retry_failed,
             progress=not args.no_progress,
         )
+    except FolderInUse as exc:
+        raise UsageError(f"--out: {exc}") from exc
     except KeyboardInterrupt:
         done = len(list((out / "results").glob("*.json")))
         _echo(

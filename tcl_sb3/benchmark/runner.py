@@ -84,12 +84,37 @@ def run_benchmark(
 
     Returns:
         What was run.
+
+    Raises:
+        ValueError: On an unknown method, env or scenario (before anything is written).
+        FolderInUse: If another run is using ``out``
+            (:meth:`~tcl_sb3.benchmark.store.ResultStore.lock`).
     """
     start = time.perf_counter()
     registry = default_registry() if registry is None else registry
     methods = default_methods(registry) if methods is None else list(methods)
     jobs = plan_jobs(protocol, methods, registry, env_ids=env_ids, seeds=seeds)
     store = ResultStore(out)
+    with store.lock():
+        run = _run_jobs(jobs, store, protocol, methods, backend, retry_failed, progress)
+        run.wall_clock_s = time.perf_counter() - start
+        if report:
+            from tcl_sb3.benchmark.report import write_report
+
+            run.report = write_report(out)
+    return run
+
+
+def _run_jobs(
+    jobs: list[Job],
+    store: ResultStore,
+    protocol: Protocol,
+    methods: Sequence[str],
+    backend: Backend | None,
+    retry_failed: bool,
+    progress: bool,
+) -> BenchmarkRun:
+    """Run the jobs without a stored result (:func:`run_benchmark`, under the folder's lock)."""
     store.clean_temporary()
     store.write_plan(jobs, {"protocol": _protocol_dict(protocol), "methods": list(methods)})
     todo = store.pending(jobs, retry_failed=retry_failed)
@@ -145,11 +170,6 @@ def run_benchmark(
     finally:
         if bar is not None:
             bar.close()
-        run.wall_clock_s = time.perf_counter() - start
-    if report:
-        from tcl_sb3.benchmark.report import write_report
-
-        run.report = write_report(out)
     return run
 
 

@@ -5,6 +5,7 @@ Layout of a benchmark's output folder::
     OUT/
       results/<method>__<env>__seed<k>__<key>.json   # one per finished job (ok or failed)
       plan.json                                       # the jobs of the latest run
+      .tcl-bench.lock                                 # held by the run using the folder
       report.md, results.csv, correlations.csv, figures/*.png   # written by report
 
 A result file appears only once its job has finished (a temporary file in the same folder,
@@ -12,14 +13,20 @@ then ``os.replace``), so an interrupted benchmark leaves either a complete file 
 Resuming skips the jobs whose file exists: succeeded ones always, failed ones unless
 ``retry_failed``. Unreadable files (e.g. truncated by a full disk) count as missing and are
 rerun.
+
+One run at a time uses a folder: :meth:`ResultStore.lock` holds an exclusive lock on
+``.tcl-bench.lock`` (``fcntl.flock``, released by the system however the run ends, ``kill
+-9`` included), so a second run on the same folder fails at once with
+:class:`FolderInUse`, naming the first run's process id.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -27,6 +34,27 @@ from tcl_sb3.benchmark.jobs import RESULT_FORMAT, Job
 from tcl_sb3.common.io import write_json_atomic
 
 logger = logging.getLogger(__name__)
+
+#: The lock file of an output folder (see :meth:`ResultStore.lock`).
+LOCK_FILE = ".tcl-bench.lock"
+
+
+class FolderInUse(RuntimeError):
+    """Another run holds the lock of a benchmark's output folder.
+
+    Attributes:
+        folder: The output folder.
+        pid: The process id of the run holding it (``None`` if it has not written it yet).
+    """
+
+    def __init__(self, folder: Path, pid: int | None) -> None:
+        self.folder = folder
+        self.pid = pid
+        who = "another benchmark run" if pid is None else f"another benchmark run (pid {pid})"
+        super().__init__(
+            f"{who} is using {folder}; wait for it to end or stop it"
+            f"{'' if pid is None else f' (kill {pid})'}, or use another output folder."
+        )
 
 
 class ResultStore:
@@ -101,6 +129,39 @@ class ResultStore:
         data = {**(extra or {}), "jobs": [{"key": j.key, "name": j.name} for j in jobs]}
         return write_json_atomic(self.root / "plan.json", data)
 
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[Path]:
+        """Hold the folder's lock while the block runs (creates the folder).
+
+        Yields:
+            The lock file, which holds this process's id while locked.
+
+        Raises:
+            FolderInUse: If another process holds the lock.
+        """
+        try:
+            import fcntl
+        except ImportError:  # Windows
+            logger.warning("%s is not locked: two runs on it would both run every job", self.root)
+            yield self.root / LOCK_FILE
+            return
+        self.root.mkdir(parents=True, exist_ok=True)
+        path = self.root / LOCK_FILE
+        fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+        try:
+            try:
+                fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+            except BlockingIOError:
+                raise FolderInUse(self.root, _read_pid(fd)) from None
+            os.ftruncate(fd, 0)
+            os.write(fd, f"{os.getpid()}\n".encode())
+            try:
+                yield path
+            finally:
+                os.ftruncate(fd, 0)
+        finally:
+            os.close(fd)  # releases the lock
+
     def clean_temporary(self) -> int:
         """Remove temporary files left by an interrupted write.
 
@@ -114,6 +175,11 @@ class ResultStore:
             tmp.unlink(missing_ok=True)
             count += 1
         return count
+
+
+def _read_pid(fd: int) -> int | None:
+    text = os.pread(fd, 32, 0).decode(errors="replace").strip()
+    return int(text) if text.isdigit() else None
 
 
 def read_result(path: Path) -> dict[str, Any] | None:
@@ -158,4 +224,11 @@ def load_results(root: str | os.PathLike[str]) -> list[dict[str, Any]]:
     return out
 
 
-__all__ = ["ResultStore", "load_results", "read_result", "write_json_atomic"]
+__all__ = [
+    "LOCK_FILE",
+    "FolderInUse",
+    "ResultStore",
+    "load_results",
+    "read_result",
+    "write_json_atomic",
+]
