@@ -542,6 +542,7 @@ def test_local_process_pool(tmp_path: Path) -> None:
 def test_ray_backend_on_a_local_ray(tmp_path: Path) -> None:
     ray = pytest.importorskip("ray")
     ray.init(
+        address="local",  # a Ray of its own, even where one already runs on the machine
         num_cpus=2,
         include_dashboard=False,
         log_to_driver=False,

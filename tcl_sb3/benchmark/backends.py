@@ -10,11 +10,13 @@ gives a failed result naming what happened, never a lost job.
   of fresh processes (``forkserver``, else ``spawn``: no state inherited from the parent,
   torch safe). The workers end with the process that started them, however it ends
   (``kill -9`` included): see :func:`end_with_parent`.
-* :class:`RayBackend` (``--backend ray``): one Ray task per job (1 CPU each), on a local
-  Ray started with ``workers`` CPUs, or on an existing cluster (``address``, e.g.
-  ``"ray://head:10001"`` or ``"auto"``). Ray is imported only here; without it the error
-  names ``pip install "tcl-rl[ray]"``. The cluster's workers need ``tcl-rl`` (and the
-  methods' modules) installed.
+* :class:`RayBackend` (``--backend ray``): one Ray task per job (1 CPU each). Without an
+  address it joins the Ray instance already running here, the one ``ray.init()`` finds
+  (``RAY_ADDRESS``, else the latest ``ray start`` on this machine), and starts a local Ray
+  with ``workers`` CPUs when there is none; an address picks a cluster (e.g.
+  ``"ray://head:10001"`` or ``"auto"``), and ``"local"`` always starts a separate local
+  Ray. Ray is imported only here; without it the error names ``pip install "tcl-rl[ray]"``.
+  The cluster's workers need ``tcl-rl`` (and the methods' modules) installed.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ import multiprocessing
 import os
 import select
 import signal
+import socket
 import sys
 import tempfile
 import threading
@@ -272,13 +275,20 @@ def _run_pool(
     return lost
 
 
+class RayUnavailable(ConnectionError):
+    """The Ray cluster that the backend was to join does not answer."""
+
+
 class RayBackend(Backend):
     """Ray tasks, one per job (see the module docstring).
 
     Args:
-        address: A Ray cluster address (``None``: start a local Ray, unless one is already
-            initialised in this process, which is then used as it is).
-        workers: CPUs of the local Ray this backend starts (``None``: all).
+        address: A Ray cluster address; ``"local"`` starts a separate local Ray. ``None``:
+            the Ray instance already initialised in this process, else the one running on
+            this machine that ``ray.init()`` finds (``RAY_ADDRESS``, else the latest
+            ``ray start``), else a local Ray started for the run.
+        workers: CPUs of the local Ray this backend starts (``None``: all); ignored, with a
+            warning, when it joins a running instance.
     """
 
     name = "ray"
@@ -291,9 +301,41 @@ class RayBackend(Backend):
 
     def describe(self) -> str:
         """A short description for logs."""
+        if self.address == "local":
+            return f"ray (a new local Ray, {self.workers or 'all'} CPUs)"
         if self.address:
             return f"ray (cluster {self.address})"
-        return f"ray (local, {self.workers or 'all'} CPUs)"
+        return f"ray (the running Ray instance, else a local one with {self.workers or 'all'} CPUs)"
+
+    def init_kwargs(self) -> dict[str, Any]:
+        """The arguments of ``ray.init`` for this backend, found now (see the class).
+
+        Returns:
+            Keyword arguments; ``address`` names the instance to join, if any.
+        """
+        kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
+        address = self.address or running_ray_address()
+        if address is None or address == "local":
+            kwargs["address"] = "local"
+            if self.workers is not None:
+                kwargs["num_cpus"] = self.workers
+            logger.info("starting a local Ray with %s CPUs", self.workers or "all")
+            return kwargs
+        kwargs["address"] = address
+        if self.address:
+            logger.info("connecting to the Ray cluster at %s", address)
+        else:
+            logger.info(
+                "joining the Ray instance running at %s (RAY_ADDRESS or the latest `ray "
+                "start` here; --ray-address local starts a separate one)",
+                address,
+            )
+            if self.workers is not None:
+                logger.warning(
+                    "--workers %d is ignored: the running Ray instance has its own CPUs",
+                    self.workers,
+                )
+        return kwargs
 
     def run(self, jobs: Sequence[Job], on_result: ResultCallback) -> None:
         """Run the jobs (see the class)."""
@@ -302,12 +344,14 @@ class RayBackend(Backend):
         ray = import_ray()
         started = False
         if not ray.is_initialized():
-            init_kwargs: dict[str, Any] = {"include_dashboard": False, "log_to_driver": False}
-            if self.address:
-                init_kwargs["address"] = self.address
-            elif self.workers is not None:
-                init_kwargs["num_cpus"] = self.workers
-            ray.init(**init_kwargs)
+            kwargs = self.init_kwargs()
+            try:
+                ray.init(**kwargs)
+            except ConnectionError as exc:
+                raise RayUnavailable(
+                    f"Ray at {kwargs['address']}: {exc} Start the cluster, or pass "
+                    "--ray-address local to start a separate local Ray."
+                ) from exc
             started = True
         remote_run = ray.remote(num_cpus=1, max_retries=0)(run_job)
         refs: dict[Any, Job] = {}
@@ -328,7 +372,48 @@ class RayBackend(Backend):
             for ref in refs:  # interrupted: stop what is left
                 ray.cancel(ref, force=True)
             if started:
-                ray.shutdown()
+                ray.shutdown()  # leaves a joined instance running
+
+
+def running_ray_address() -> str | None:
+    """The address of the Ray instance that ``ray.init()`` would join here, if any.
+
+    That is ``RAY_ADDRESS``, else the instance that the latest ``ray start`` on this machine
+    recorded (in Ray's temporary folder: ``RAY_TMPDIR`` or ``/tmp``), if it still answers.
+    A recorded instance that does not answer (its head ended without ``ray stop``) counts
+    as none, with a warning: ``ray.init()`` would wait for it forever.
+
+    Returns:
+        The address, or ``None`` when a new local Ray is to be started.
+    """
+    import_ray()
+    explicit = os.environ.get("RAY_ADDRESS")
+    try:
+        from ray._private.services import canonicalize_bootstrap_address
+    except ImportError:  # Ray moved its lookup: the variable alone
+        return explicit or None
+    lookup: Any = canonicalize_bootstrap_address  # what ray.init(address=None) calls
+    address = lookup(None)
+    if address is None or explicit:
+        return address
+    if not _answers(str(address)):
+        logger.warning(
+            "the latest `ray start` here recorded a Ray instance at %s that does not answer; "
+            "starting a local Ray instead (`ray stop` clears the record)",
+            address,
+        )
+        return None
+    return str(address)
+
+
+def _answers(address: str, timeout: float = 2.0) -> bool:
+    """Whether something accepts TCP connections at ``host:port``."""
+    host, _, port = address.rpartition(":")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=timeout):
+            return True
+    except (OSError, ValueError):
+        return False
 
 
 def import_ray() -> Any:
@@ -357,7 +442,7 @@ def make_backend(
     Args:
         name: ``"local"`` or ``"ray"``.
         workers: Parallel jobs (local) or CPUs of the local Ray.
-        ray_address: The Ray cluster's address (``ray`` only).
+        ray_address: The Ray cluster's address, or ``"local"`` (``ray`` only).
 
     Returns:
         The backend.
@@ -370,9 +455,10 @@ def make_backend(
             raise ValueError("--ray-address needs --backend ray.")
         return LocalBackend(workers)
     if name == "ray":
-        if ray_address and workers is not None:
+        if ray_address and ray_address != "local" and workers is not None:
             raise ValueError(
-                "--workers sets the CPUs of a local Ray; a cluster (--ray-address) has its own."
+                "--workers sets the CPUs of a local Ray; a cluster (--ray-address) has its "
+                "own. Drop one of them (--ray-address local starts a local Ray)."
             )
         return RayBackend(ray_address, workers)
     raise ValueError(f"Unknown backend {name!r}; choose one of {list(BACKENDS)}.")
@@ -383,9 +469,11 @@ __all__ = [
     "Backend",
     "LocalBackend",
     "RayBackend",
+    "RayUnavailable",
     "ResultCallback",
     "default_workers",
     "end_with_parent",
     "import_ray",
     "make_backend",
+    "running_ray_address",
 ]

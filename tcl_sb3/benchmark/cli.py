@@ -5,7 +5,8 @@ Examples::
     tcl bench                                   # the small default, every method
     tcl bench --methods tcl,expert --envs WallFollow --seeds 0,1
     tcl bench --full --envs TrayCarry --scenarios T-demo,L-demo --seeds 0
-    tcl bench --full --backend ray --ray-address auto --out runs/bench/full
+    tcl bench --full --backend ray --out runs/bench/full   # the Ray running here, else a new one
+    tcl bench --full --backend ray --ray-address ray://head:10001
     tcl bench --report-only --out runs/bench/small
 """
 
@@ -65,14 +66,25 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
         help="add the demonstrations' mirror images (TrayCarry: left-right) to every "
         "method's and every transfer's data",
     )
-    p.add_argument("--backend", default="local", help="local (process pool) or ray")
+    p.add_argument(
+        "--backend",
+        default="local",
+        help="local (process pool) or ray (joins the Ray instance running here, the one "
+        "ray.init() finds, else starts a local one)",
+    )
     p.add_argument(
         "--workers",
         type=int,
         default=None,
-        help="parallel jobs (local) or CPUs of a local Ray (default: the usable cores)",
+        help="parallel jobs (local) or CPUs of the local Ray started for the run (default: "
+        "the usable cores)",
     )
-    p.add_argument("--ray-address", default=None, help="address of an existing Ray cluster")
+    p.add_argument(
+        "--ray-address",
+        default=None,
+        help="address of a Ray cluster, e.g. ray://head:10001 or auto; 'local' starts a "
+        "separate local Ray (default: the running instance, else a local one)",
+    )
     p.add_argument(
         "--out",
         default=None,
@@ -199,7 +211,8 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
 
     Raises:
         UsageError: On a user error (a bad option, an output folder that cannot be written or
-            that another run is using), before any job runs.
+            that another run is using, a Ray cluster that does not answer), before any job
+            runs.
     """
     from tcl_sb3.cli import UsageError, check_output_folder
 
@@ -249,6 +262,7 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
     except (ValueError, ImportError) as exc:
         raise UsageError(str(exc)) from exc
 
+    from tcl_sb3.benchmark.backends import RayUnavailable
     from tcl_sb3.benchmark.runner import run_benchmark
     from tcl_sb3.benchmark.store import FolderInUse
 
@@ -268,6 +282,8 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
         )
     except FolderInUse as exc:
         raise UsageError(f"--out: {exc}") from exc
+    except RayUnavailable as exc:  # the cluster named by --ray-address or RAY_ADDRESS
+        raise UsageError(str(exc)) from exc
     except KeyboardInterrupt:
         done = len(list((out / "results").glob("*.json")))
         _echo(
