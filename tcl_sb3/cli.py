@@ -219,9 +219,10 @@ def demos(args: argparse.Namespace) -> int:
     out = check_output_folder(args.out)
     target = out / "trajectories"
     try:
-        check_save_target(target)  # what save would refuse, before recording
+        check_save_target(target, overwrite=args.overwrite)  # what save would refuse, up front
     except ValueError as exc:
-        raise UsageError(f"--out {args.out}: {exc}") from exc
+        message = str(exc).replace("pass overwrite=True", "pass --overwrite")
+        raise UsageError(f"--out {args.out}: {message}") from exc
     try:
         policy, name = _load_policy(args.expert, gym.make(args.env, **kwargs))
         trajectories, record = collect_demonstrations(
@@ -235,7 +236,7 @@ def demos(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise UsageError(str(exc)) from exc
-    save(target, trajectories)
+    save(target, trajectories, overwrite=args.overwrite)
     record.extra["scenario"] = args.scenario
     record.extra["command"] = (
         "tcl "
@@ -330,6 +331,12 @@ def build_parser() -> argparse.ArgumentParser:
         "instead of taking its mean action",
     )
     d.add_argument("--out", default="runs/demos", help="output folder")
+    d.add_argument(
+        "--overwrite",
+        action="store_true",
+        help="replace OUT/trajectories even if it is a directory that is not a "
+        "demonstrations dataset (a dataset is replaced without it)",
+    )
     d.set_defaults(func=demos)
 
     from tcl_sb3.benchmark.cli import add_bench_parser

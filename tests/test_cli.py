@@ -138,8 +138,24 @@ def test_demos_errors_come_before_recording(
     thesis.mkdir(parents=True)
     (thesis / "thesis.tex").write_text("\\section{}")
     code = main(["demos", "--out", str(tmp_path / "out")])
-    assert_usage_error(code, capsys.readouterr().err, "not a demonstrations dataset")
+    err = capsys.readouterr().err
+    assert_usage_error(code, err, "not a demonstrations dataset")
+    assert "--overwrite" in err and "overwrite=True" not in err  # the CLI's spelling
     assert [p.name for p in thesis.iterdir()] == ["thesis.tex"]
+
+
+def test_demos_overwrite_replaces_a_directory_that_is_not_a_dataset(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    target = tmp_path / "out" / "trajectories"
+    target.mkdir(parents=True)
+    (target / "notes.txt").write_text("scratch")
+    code = main(["demos", "--n", "1", "--overwrite", "--out", str(tmp_path / "out")])
+    assert code == 0, capsys.readouterr().err
+    from tcl_sb3.demonstrations import load
+
+    assert len(load(target)) == 1
+    assert not (target / "notes.txt").exists()
 
 
 def test_a_library_error_from_user_input_is_one_line(
