@@ -25,6 +25,7 @@ nav:
       - Baselines: algorithms/baselines.md
   - Benchmark: benchmark.md
   - Results: results.md
+  - Reliability: reliability.md
   - API:
       - Demonstrations: api/demonstrations.md
       - Evaluation: api/evaluation.md
