@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import inspect
 import re
+import subprocess
+import sys
 import warnings
 from typing import Any
 
@@ -195,6 +197,39 @@ def test_bad_constructor_arguments_raise(env_id: str, kwargs: dict[str, Any]) ->
     with pytest.raises(ValueError):
         env = gym.make(env_id, **kwargs)
         env.reset(seed=0)
+
+
+@pytest.mark.parametrize("env_id", tcl_gym.ENV_IDS_2D)
+def test_step_and_render_need_a_reset(env_id: str) -> None:
+    env = gym.make(env_id, render_mode="rgb_array").unwrapped  # no OrderEnforcing wrapper
+    act = env.action_space.sample()
+    with pytest.raises(gym.error.ResetNeeded, match=r"reset\(\) before step"):
+        env.step(act)
+    with pytest.raises(gym.error.ResetNeeded, match=r"reset\(\) before render"):
+        env.render()
+    env.reset(seed=0)
+    env.step(act)
+    assert env.render() is not None
+    env.close()
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(act)
+    env.reset(seed=0)  # a reset after close starts over
+    env.step(act)
+
+
+def test_reset_checks_hold_under_python_optimisations() -> None:
+    # `python -O` strips asserts: the checks must be real ones.
+    code = (
+        "import gymnasium as gym, tcl_gym\n"
+        "for env_id in tcl_gym.ENV_IDS_2D:\n"
+        "    env = gym.make(env_id).unwrapped\n"
+        "    try:\n"
+        "        env.step(env.action_space.sample())\n"
+        "    except gym.error.ResetNeeded:\n"
+        "        continue\n"
+        "    raise SystemExit(f'{env_id} stepped before reset()')\n"
+    )
+    subprocess.run([sys.executable, "-O", "-c", code], check=True, timeout=120)
 
 
 @pytest.mark.parametrize("env_id", tcl_gym.ENV_IDS_2D)

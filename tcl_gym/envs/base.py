@@ -22,6 +22,9 @@ Conventions shared by all environments:
   workspace within 10 steps, 0% success).
 * Actions outside the action box are clipped; actions of the wrong shape or containing NaN
   or inf raise :class:`ValueError`.
+* ``step`` and ``render`` before the first ``reset``, or after ``close``, raise
+  :class:`gymnasium.error.ResetNeeded` (``gym.make``'s ``OrderEnforcing`` does the same for
+  wrapped envs; the unwrapped env enforces it itself).
 """
 
 from __future__ import annotations
@@ -212,6 +215,7 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self._goal_reached = False
         self._violated = False
         self._last_cost = 0.0
+        self._needs_reset = True
         self._window: Any = None
         self._clock: Any = None
 
@@ -346,7 +350,9 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start a new episode; every random draw comes from ``seed``."""
         super().reset(seed=seed)
+        self._needs_reset = True  # until the new scene is built
         self._reset_scene(options)
+        self._needs_reset = False
         self._goal_reached = False
         self._violated = False
         obs = self._observe()
@@ -361,6 +367,7 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         """Apply ``action`` for one control step (see the class docstring)."""
+        self._check_reset("step")
         act = self._check_action(action)
         self._simulate(act)
         obs = self._observe()
@@ -387,6 +394,13 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         }
         info.update(self._extra_info())
         return info
+
+    def _check_reset(self, method: str) -> None:
+        if self._needs_reset:
+            raise gym.error.ResetNeeded(
+                f"{type(self).__name__}: call reset() before {method}() (the env has no "
+                "episode yet, or was closed)."
+            )
 
     def _check_action(self, action: Any) -> NDArray[np.float64]:
         try:
@@ -417,6 +431,7 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
                 'render_mode="rgb_array" to gym.make.'
             )
             return None
+        self._check_reset("render")
         from tcl_gym.envs.rendering import Canvas
 
         canvas = self._make_canvas(Canvas)
@@ -433,7 +448,8 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         """Create a canvas whose world bounds frame this scene."""
 
     def close(self) -> None:
-        """Close the human-mode window, if any."""
+        """Close the human-mode window, if any; a later ``step`` needs a ``reset`` first."""
+        self._needs_reset = True
         if self._window is not None:
             import pygame
 
