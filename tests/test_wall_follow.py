@@ -76,6 +76,31 @@ def test_workspace_holds_the_agent() -> None:
     assert env._body.position[1] == env.workspace[3] and info["cost"] == 1.0
 
 
+def test_a_push_into_the_corner_of_wall_and_edge_stays_above_the_wall() -> None:
+    # Left and down, the wall falls beyond the workspace's edge at x = -1.2: the edge and
+    # the wall stop the agent together, in the corner between them.
+    env = WallFollowEnv()
+    env.reset(seed=0)
+    for _ in range(40):
+        obs, _, _, _, info = env.step(np.array([-1.0, -1.0]))
+    x, y = env._body.position
+    assert x == env.workspace[0]
+    assert y > float(env.curve.y(x)) + 0.5 * env.agent_radius
+    assert obs[2] < env.band[0] and info["cost"] == 1.0  # touching the wall violates
+
+
+def test_edges_are_not_the_wall() -> None:
+    # d_wall measures to the wall only, not to the workspace's edges beside the agent.
+    env = WallFollowEnv()
+    env.reset(seed=0)
+    for _ in range(40):
+        obs, *_ = env.step(np.array([-1.0, 1.0]))
+    x, y = env._body.position
+    assert (x, y) == (env.workspace[0], env.workspace[3])
+    expected = distance_to_polyline(np.array([[x, y]]), env.curve.points)[0]
+    assert obs[2] == pytest.approx(expected, abs=1e-6)
+
+
 def test_leaving_the_workspace_terminates() -> None:
     env = WallFollowEnv(terminate_when_lost=True)
     env.reset(seed=0)
@@ -176,11 +201,24 @@ def test_user_walls(wall: Any) -> None:
         ({"start_x": 0.5, "goal_x": 0.5}, "start_x"),
         ({"wall": "zigzag"}, "sinusoidal"),
         ({"wall": 3.0}, "polyline"),
+        # The wall must lie under the whole workspace (and a little beyond).
+        ({"wall": [[-1.0, 0.0], [1.0, 0.0]]}, r"must cover .*\[-1.255, 1.255\]"),
+        ({"wall": [[-1.25, 0.0], [1.5, 0.0]]}, "must cover"),
+        ({"workspace": (-2.0, 2.0, -0.6, 1.2)}, "named walls span"),
+        # A physics step long enough to carry the agent through the wall.
+        ({"max_step": 0.1}, "substeps"),
+        ({"agent_radius": 0.01}, "agent_radius / 2"),
     ],
 )
 def test_bad_kwargs_raise(kwargs: dict[str, Any], match: str) -> None:
     with pytest.raises(ValueError, match=match):
         WallFollowEnv(**kwargs)
+
+
+def test_callable_walls_are_sampled_over_a_wider_workspace() -> None:
+    env = WallFollowEnv(wall=lambda x: 0.2 + 0.0 * x, workspace=(-2.0, 2.0, -0.6, 1.2))
+    assert env.reset(seed=0)[1]["cost"] == 0.0
+    assert env.curve.points[0, 0] <= -2.055 and env.curve.points[-1, 0] >= 2.055
 
 
 def test_wall_above_workspace_raises_at_reset() -> None:

@@ -101,6 +101,36 @@ class Curve:
         return (ys[i + 1] - ys[i]) / (xs[i + 1] - xs[i])
 
 
+def check_span(
+    curve: Curve,
+    x_range: tuple[float, float],
+    *,
+    owner: str,
+    what: str,
+    why: str,
+    hint: str = "",
+) -> None:
+    """Raise ``ValueError`` unless ``curve`` spans ``x_range``.
+
+    Beyond its ends a polyline is no wall or ground at all (a body slides off it), so an
+    environment needs its curve under every ``x`` its agent can reach.
+
+    Args:
+        curve: The wall or surface.
+        x_range: ``(x_min, x_max)``, the range it must cover.
+        owner: The environment's class name, for the message.
+        what: Its name in the message (``"wall"``, ``"surface"``).
+        why: What ``x_range`` is, for the message (``"the workspace [-x_limit, x_limit]"``).
+        hint: Appended to the message (how to fix it).
+    """
+    lo, hi = float(curve.points[0, 0]), float(curve.points[-1, 0])
+    if lo > x_range[0] or hi < x_range[1]:
+        raise ValueError(
+            f"{owner}: the {what} {curve.name!r} covers x in [{lo:g}, {hi:g}] but must cover "
+            f"{why} = [{x_range[0]:g}, {x_range[1]:g}]{hint}."
+        )
+
+
 def resolve_curve(
     spec: CurveSpec,
     *,

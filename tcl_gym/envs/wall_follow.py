@@ -20,7 +20,14 @@ from tcl_gym.envs.base import (
     check_numbers,
     goal_reward,
 )
-from tcl_gym.envs.curves import Curve, CurveFamily, CurveSpec, resolve_curve, sinusoid_family
+from tcl_gym.envs.curves import (
+    Curve,
+    CurveFamily,
+    CurveSpec,
+    check_span,
+    resolve_curve,
+    sinusoid_family,
+)
 from tcl_gym.envs.rendering import AGENT, BAND, GOAL, GROUND, START, VIOLATION
 
 #: x range on which walls given by name or by a callable are sampled; wider than the
@@ -86,6 +93,10 @@ WALL_FAMILIES: dict[str, CurveFamily] = {
 
 #: The agent's shape is in its own group, so that distance queries in that group skip it.
 _AGENT_FILTER = pymunk.ShapeFilter(group=1)
+#: The workspace's edges are in their own category, which ``d_wall``'s query leaves out.
+_EDGE_CATEGORY = 0b10
+_EDGE_FILTER = pymunk.ShapeFilter(categories=_EDGE_CATEGORY)
+_WALL_QUERY = pymunk.ShapeFilter(group=1, mask=pymunk.ShapeFilter.ALL_MASKS() ^ _EDGE_CATEGORY)
 
 
 class WallFollowTask:
@@ -161,8 +172,12 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     ``position + displacement``. The velocity is re-imposed before pymunk solves the
     contacts of each physics step, so *on contact* the wall removes the part of the motion
     that pushes into it and the agent slides along the wall; it never passes through
-    (overlap stays under 3 mm). Touching the wall is always a violation (``d_wall`` is
-    then about ``agent_radius < band[0]``).
+    (overlap stays under one physics step's motion, 6.3 mm). Touching the wall is always a
+    violation (``d_wall`` is then about ``agent_radius < band[0]``).
+
+    The workspace's edges are physical too: four static segments ``agent_radius`` outside
+    it, which stop the circle's centre on the edge. The solver resolves the wall and the
+    edges together, so a push into a corner between them stops there, on the wall's side.
 
     ``d_wall`` is the unsigned distance from the agent's centre to the wall polyline, from
     pymunk's ``Space.point_query_nearest``. The agent lives above the wall (it starts above
@@ -171,8 +186,10 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     from how ``d_wall`` changes as it moves.
 
     Control step ``dt = 0.1`` s (10 Hz, like the paper's real-robot controller), physics
-    step ``dt / substeps = 0.01`` s: at most ``0.04 * sqrt(2) / 9 = 6.3`` mm of motion per
-    physics step, under half the agent's diameter, so it cannot tunnel through the wall.
+    step ``dt / substeps = 0.01`` s: at most ``max_step * sqrt(2) / (substeps - 1) = 6.3``
+    mm of motion per physics step. The constructor requires it to be under half of
+    ``agent_radius``, so the agent can neither tunnel through the wall nor be left across it
+    by the end of a step.
 
     ## Action Space
 
@@ -224,8 +241,10 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     ## Episode End
 
     * The workspace ``[workspace[0], workspace[1]] x [workspace[2], workspace[3]]`` holds
-      the agent: a step that would leave it ends on its edge. With
-      ``terminate_when_lost=True`` leaving it instead ends the episode (``terminated``);
+      the agent: a step that would leave it ends on its edge (its edges' contacts stop the
+      agent's centre there; the last physics step's overlap with them, under its motion,
+      is removed at the end of the step). With ``terminate_when_lost=True`` the edges are
+      absent and leaving the workspace instead ends the episode (``terminated``);
       the default keeps episodes full length, because with the paper's negative distance
       reward an agent that can end its episode learns to (see ``ConstrainedEnv``).
     * ``truncated``: after ``T = 100`` steps (the registry's ``max_episode_steps``).
@@ -247,7 +266,7 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     | `position_noise` | `float` | `0.03` | half-range of both foot points' x (m) |
     | `agent_radius` | `float` | `0.015` | agent's collision radius (m), `< band[0]` |
     | `dt` | `float` | `0.1` | control step (s) |
-    | `substeps` | `int` | `10` | physics steps per control step, `>= 2` |
+    | `substeps` | `int` | `10` | physics steps per control step, `>= 2` (see below) |
     | `workspace` | `tuple` of 4 `float` | `(-1.2, 1.2, -0.6, 1.2)` | `(x0, x1, y0, y1)` (m) |
 
     ``wall`` is one of:
@@ -257,9 +276,16 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
       add ripples the demonstrations never showed.
     * ``"sinusoidal"``: the paper's test family ``y = A sin^2(pi x) + B cos(pi x / 2)``,
       ``A, B ~ U[0.1, 0.3]`` drawn at each reset.
-    * a callable ``y = f(x)``, sampled at 121 points on ``x in [-1.5, 1.5]``;
+    * a callable ``y = f(x)``, sampled at 121 points on ``x in [-1.5, 1.5]`` (or wider, to
+      cover a wider workspace);
     * an ``(N, 2)`` polyline with increasing ``x``, or a :class:`~tcl_gym.envs.curves.Curve`
-      (used as given; it should span the workspace's x range).
+      (used as given).
+
+    The wall must span the workspace's x range widened by ``agent_radius + max_step`` on
+    each side (``[-1.255, 1.255]`` by default), so that it lies under every ``x`` the agent
+    can reach; a shorter one, or a named wall with a workspace wider than ``[-1.5, 1.5]``,
+    raises ``ValueError``. So does ``max_step * sqrt(2) / (substeps - 1) >= agent_radius /
+    2`` (a physics step long enough to carry the agent through the wall).
 
     ``info["wall"]`` names the episode's wall (with ``A`` and ``B`` for ``"sinusoidal"``).
 
@@ -342,9 +368,6 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     ) -> None:
         super().__init__(render_mode, terminate_when_lost)
         name = type(self).__name__
-        self._wall_spec = resolve_curve(
-            wall, what="wall", families=WALL_FAMILIES, x_range=WALL_X_RANGE, n=WALL_VERTICES
-        )
         band_lo, band_hi = check_number_tuple(name, "band", band, 2)
         check_numbers(
             name,
@@ -373,6 +396,38 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
                 )
         if start_x == goal_x:
             raise ValueError(f"{name}: start_x and goal_x must differ, both are {start_x}.")
+        # One physics step moves the agent at most this far; under half its radius, neither
+        # a step into the wall nor the removal of an edge's overlap (see `_simulate`) can
+        # carry its centre across the wall.
+        substep_motion = max_step * math.sqrt(2.0) / (substeps - 1)
+        if not substep_motion < 0.5 * agent_radius:
+            raise ValueError(
+                f"{name}: one physics step moves the agent up to max_step * sqrt(2) / "
+                f"(substeps - 1) = {substep_motion:.4g} m, which must be below agent_radius / 2 "
+                f"= {0.5 * agent_radius:.4g} m so that no step carries it through the wall; "
+                "raise `substeps` or `agent_radius`, or lower `max_step`."
+            )
+        # The wall must lie under every x the agent's circle can reach.
+        margin = agent_radius + max_step
+        span = (x_lo - margin, x_hi + margin)
+        sampled = (min(WALL_X_RANGE[0], span[0]), max(WALL_X_RANGE[1], span[1]))
+        self._wall_spec = resolve_curve(
+            wall, what="wall", families=WALL_FAMILIES, x_range=sampled, n=WALL_VERTICES
+        )
+        probe = self._wall_spec
+        if not isinstance(probe, Curve):
+            probe = probe(np.random.default_rng(0))  # a named family: all members share x
+        check_span(
+            probe,
+            span,
+            owner=name,
+            what="wall",
+            why="the workspace's x range widened by agent_radius + max_step",
+            hint=(
+                f" (named walls span x in [{WALL_X_RANGE[0]:g}, {WALL_X_RANGE[1]:g}]; "
+                "pass a wider polyline, a callable, or a narrower `workspace`)"
+            ),
+        )
 
         self.band = (band_lo, band_hi)
         self.band_centre = 0.5 * (band_lo + band_hi)
@@ -457,6 +512,19 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
         circle.elasticity = 0.0
         circle.filter = _AGENT_FILTER
         space.add(*segments, body, circle)
+        if not self.terminate_when_lost:
+            # The workspace's edges hold the agent through the solver, with the wall: static
+            # segments agent_radius outside the workspace stop the circle's centre on its
+            # edge, and a push into a corner of wall and edge stops there (ConstrainedEnv.
+            # _is_lost: an episode the agent could end by leaving would reward leaving).
+            r = self.agent_radius
+            x_lo, x_hi, y_lo, y_hi = self.workspace
+            box = [(x_lo - r, y_lo - r), (x_hi + r, y_lo - r), (x_hi + r, y_hi + r)]
+            box += [(x_lo - r, y_hi + r), (x_lo - r, y_lo - r)]
+            edges = [pymunk.Segment(static, a, b, 0.0) for a, b in itertools.pairwise(box)]
+            for edge in edges:
+                edge.filter = _EDGE_FILTER
+            space.add(*edges)
         self._space, self._body = space, body
         self._trail = [(float(self.start[0]), float(self.start[1]))]
 
@@ -476,8 +544,10 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
         body = self._body
         body.velocity = (0.0, 0.0)
         if not self.terminate_when_lost:
-            # The workspace's edges hold the agent (see ConstrainedEnv._is_lost: an episode
-            # the agent could end by leaving would reward leaving).
+            # The edges' contacts leave the overlap of the last physics step (at most its
+            # motion, under agent_radius / 2: see __init__); it is removed here, so the agent
+            # ends on the edge. The wall holds the centre more than that away from it, so
+            # this short move can never take it across the wall.
             x, y = body.position
             x_lo, x_hi, y_lo, y_hi = self.workspace
             if not (x_lo <= x <= x_hi and y_lo <= y <= y_hi):
@@ -486,7 +556,7 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
             self._trail.append((self._body.position.x, self._body.position.y))
 
     def _d_wall(self) -> float:
-        hit = self._space.point_query_nearest(self._body.position, self._d_max, _AGENT_FILTER)
+        hit = self._space.point_query_nearest(self._body.position, self._d_max, _WALL_QUERY)
         return self._d_max if hit is None else min(max(hit.distance, 0.0), self._d_max)
 
     def _observe(self) -> NDArray[np.float32]:
