@@ -56,6 +56,37 @@ def test_workspace_holds_a_lifted_bar():
     assert info["cost"] == 1.0 and obs[F_NORMAL] == 0.0
 
 
+def test_a_push_along_a_slope_into_a_side_stays_on_the_ground():
+    # Beyond x = 1 this ground keeps falling: the side wall stops the bar on the ground.
+    env = WipeEnv(surface=lambda x: 0.3 * np.sin(np.pi * x))
+    env.reset(seed=0)
+    for _ in range(100):
+        *_, info = env.step(np.array([1.0, 0.0]))
+        x, y = env._body.position
+        assert abs(x) <= env.x_limit and not info["lost"]
+        assert y > env.rest_height(x) - env.bar_radius
+    assert x == env.x_limit
+
+
+def test_the_sides_push_is_not_the_contact_force():
+    env = WipeEnv(surface=FLAT)
+    env.reset(seed=0)
+    for _ in range(60):
+        obs, *_ = env.step(np.array([1.0, 0.0]))
+    assert env._body.position.x == env.x_limit
+    # The side wall takes the 1 N push; f_normal is the ground's force alone, the weight.
+    assert obs[F_NORMAL] == pytest.approx(env.bar_mass * env.gravity, abs=1e-3)
+
+
+def test_a_fast_drop_does_not_tunnel_through_the_ground():
+    env = WipeEnv(surface=FLAT)
+    env.reset(seed=0)
+    for action in [[0.0, 1.0]] * 20 + [[0.0, -1.0]] * 15:
+        obs, _, _, _, info = env.step(np.array(action))
+        assert env._body.position.y > env.rest_height(env._body.position.x) - env.bar_radius
+    assert not info["lost"] and obs[F_NORMAL] > env.min_force
+
+
 def test_lifting_loses_contact_then_terminates():
     env = WipeEnv(surface=FLAT, terminate_when_lost=True)
     env.reset(seed=0)

@@ -6,6 +6,7 @@ import math
 from collections.abc import Callable
 from typing import Any, ClassVar
 
+import gymnasium as gym
 import numpy as np
 import pymunk
 from gymnasium import spaces
@@ -19,7 +20,14 @@ from tcl_gym.envs.base import (
     check_numbers,
     goal_reward,
 )
-from tcl_gym.envs.curves import Curve, CurveFamily, CurveSpec, resolve_curve, sinusoid_family
+from tcl_gym.envs.curves import (
+    Curve,
+    CurveFamily,
+    CurveSpec,
+    check_span,
+    resolve_curve,
+    sinusoid_family,
+)
 
 #: Index of each quantity in the observation.
 X_REL, Y_REL, VX_REL, VY_REL, F_NORMAL = range(5)
@@ -47,18 +55,22 @@ def _sinusoid(x: NDArray[np.float64], params: NDArray[np.float64]) -> NDArray[np
 class _NormalImpulse:
     """``body.each_arbiter`` callback summing the normal contact impulses of one substep.
 
-    The bar touches nothing but the ground, so every arbiter of its body is a bar-ground
-    contact. The normal part of an arbiter's impulse is its projection on the arbiter's
-    normal (friction is orthogonal to it); magnitudes are summed over arbiters, so two
-    contacts in a trough add up.
+    The bar touches the ground and the workspace's side walls; the arbiters with a side
+    wall (``skip``) are left out, so the sum is the ground's alone. The normal part of an
+    arbiter's impulse is its projection on the arbiter's normal (friction is orthogonal to
+    it); magnitudes are summed over arbiters, so two contacts in a trough add up.
     """
 
-    __slots__ = ("total",)
+    __slots__ = ("skip", "total")
 
     def __init__(self) -> None:
         self.total = 0.0
+        self.skip: frozenset[pymunk.Shape] = frozenset()
 
     def __call__(self, arbiter: pymunk.Arbiter) -> None:
+        a, b = arbiter.shapes
+        if a in self.skip or b in self.skip:
+            return
         self.total += abs(arbiter.total_impulse.dot(arbiter.normal))
 
 
@@ -83,7 +95,17 @@ class WipeEnv(ConstrainedEnv):
     dynamic; the ground is a chain of static segments along the surface polyline (with
     neighbours set, so the bar does not catch on the vertices). One control step lasts
     ``control_dt`` = 0.05 s and is simulated in ``substeps`` = 10 physics steps of 5 ms;
-    the action is held during the control step.
+    the action is held during the control step. A physics step that would move the bar
+    towards the ground (or a side wall) by more than half its radius is split into equal
+    shorter steps, so its core can never pass through a zero-thickness segment before a
+    contact holds it. At the defaults that takes a gap closing faster than 1 m/s (the fall
+    speed plus the sideways speed times the slope under the bar): a fast drop or a fast
+    slide into a rise, never the scripted expert.
+
+    The workspace's sides are physical too: frictionless vertical walls
+    ``bar_half_length + bar_radius`` beyond ``x = ±x_limit``, which stop the bar's centre
+    at ``±x_limit``. The solver resolves them and the ground together, so a push along a
+    slope into a side stops on the ground.
 
     ## Action Space
 
@@ -114,7 +136,8 @@ class WipeEnv(ConstrainedEnv):
     The goal is the position of the bar's centre when it rests on the surface at the goal's
     x, so ``y_rel`` is about 0 at the goal. ``f_normal`` is the average over the control
     step of the normal contact force: after each physics substep the normal components of
-    the bar-ground contact impulses (pymunk arbiters, ``body.each_arbiter``) are summed
+    the bar-ground contact impulses (pymunk arbiters, ``body.each_arbiter``; the side
+    walls' contacts are left out) are summed
     (magnitudes, so two contacts in a trough add up), and the sum over the substeps is
     divided by ``control_dt``. It is 0 when the bar is in the air. The raw (unclipped) value
     is ``info["f_normal"]``.
@@ -145,9 +168,13 @@ class WipeEnv(ConstrainedEnv):
 
     ## Episode End
 
-    * The workspace holds the bar: it stops at ``|x| = x_limit`` and at ``max_lift`` above
-      the surface. With ``terminate_when_lost=True`` leaving it (or falling more than 5 cm
-      through the surface) instead ends the episode (``terminated``); the default keeps
+    * The workspace holds the bar: its side walls stop it at ``|x| = x_limit`` (their last
+      physics step's overlap, under that step's motion, is removed at the end of the
+      control step by a sideways move that never takes the bar deeper into the ground),
+      and it stops at ``max_lift`` above the surface (or at its resting height, where that
+      is higher). With ``terminate_when_lost=True`` the side walls are absent and leaving
+      the workspace (or falling more than 5 cm through the surface) instead ends the
+      episode (``terminated``); the default keeps
       episodes full length, because with the paper's negative distance reward an agent
       that can end its episode learns to (see ``ConstrainedEnv``).
     * ``truncated``: after 100 steps (the paper's T), by the registry's time limit.
@@ -207,7 +234,7 @@ class WipeEnv(ConstrainedEnv):
     | demo | ``WipeExpert`` | 1.000 | 1.000 | 0.000 | 0.000 |
     | demo | ``WipeGreedy`` | 0.000 | 1.000 | 1.000 | 1.000 |
     | sinusoidal | ``WipeExpert`` | 1.000 | 1.000 | 0.000 | 0.000 |
-    | sinusoidal | ``WipeGreedy`` | 0.000 | 1.000 | 0.769 | 1.000 |
+    | sinusoidal | ``WipeGreedy`` | 0.000 | 1.000 | 0.789 | 1.000 |
 
     The expert reaches the goal after 49 steps (median; at most 51) on the demo hill and 52
     (at most 72) on the test family. Every member of the family is feasible within T = 100:
@@ -356,13 +383,14 @@ class WipeEnv(ConstrainedEnv):
             resolved = demo  # one fixed curve, not a family to draw from
         if isinstance(resolved, Curve):
             pts = resolved.points
-            if pts[0, 0] > -self.x_limit or pts[-1, 0] < self.x_limit:
-                raise ValueError(
-                    f"WipeEnv: the surface polyline covers x in [{pts[0, 0]:g}, "
-                    f"{pts[-1, 0]:g}] but must cover the workspace [-x_limit, x_limit] = "
-                    f"[{-self.x_limit:g}, {self.x_limit:g}] (better: "
-                    f"[{x_range[0]:g}, {x_range[1]:g}])."
-                )
+            check_span(
+                resolved,
+                (-self.x_limit, self.x_limit),
+                owner="WipeEnv",
+                what="surface",
+                why="the workspace [-x_limit, x_limit]",
+                hint=f" (better: [{x_range[0]:g}, {x_range[1]:g}])",
+            )
             self._fixed_curve: Curve | None = resolved
             self._family: Callable[[np.random.Generator], Curve] | None = None
             y_lo, y_hi = float(pts[:, 1].min()), float(pts[:, 1].max())
@@ -386,6 +414,7 @@ class WipeEnv(ConstrainedEnv):
         self.action_space = spaces.Box(-1.0, 1.0, shape=(2,), dtype=np.float32)
 
         self._impulse = _NormalImpulse()
+        self._slopes = np.zeros(1)
         self.curve: Curve = (
             self._fixed_curve
             if self._fixed_curve is not None
@@ -477,8 +506,8 @@ class WipeEnv(ConstrainedEnv):
             # A fixed surface keeps its ground (building ~120 shapes is most of a reset's
             # cost); removing the old bar also drops its contacts, so the episode starts
             # from the same solver state as a fresh space (tests/test_wipe.py checks this).
-            assert self._body is not None
-            self._space.remove(self._body, *self._body.shapes)
+            if self._body is not None:
+                self._space.remove(self._body, *self._body.shapes)
         space = self._space
         body = pymunk.Body(self.bar_mass, math.inf)
         body.position = self.start
@@ -509,11 +538,47 @@ class WipeEnv(ConstrainedEnv):
             seg.set_neighbors(vertices[max(i - 1, 0)], vertices[min(i + 2, last)])
             ground.append(seg)
         space.add(*ground)
+        # The slopes bound how fast a sideways motion closes the bar's gap to the ground
+        # (see `_simulate`); beyond the polyline's ends the ground is level.
+        self._slopes = np.concatenate([[0.0], np.diff(pts[:, 1]) / np.diff(pts[:, 0]), [0.0]])
+        walls = []
+        if not self.terminate_when_lost:
+            # The workspace's sides hold the bar through the solver, with the ground:
+            # frictionless vertical walls a bar's half-extent beyond x = +-x_limit stop its
+            # centre there, so a push along a slope into a side stops on the ground.
+            x = self.x_limit + self.bar_half_length + self.bar_radius
+            low = float(pts[:, 1].min()) - 1.0
+            high = float(pts[:, 1].max()) + self.max_lift + 1.0
+            walls = [pymunk.Segment(space.static_body, (s, low), (s, high), 0.0) for s in (-x, x)]
+            space.add(*walls)
+        self._impulse.skip = frozenset(walls)
         return space
 
+    def _scene(self) -> tuple[pymunk.Space, pymunk.Body]:
+        """The physics space and the bar, or ``ResetNeeded`` before the first ``reset``."""
+        if self._space is None or self._body is None:
+            raise gym.error.ResetNeeded("WipeEnv: call reset() before step() or render().")
+        return self._space, self._body
+
+    def _slope_range(self, body: pymunk.Body) -> tuple[float, float]:
+        """The least and greatest ground slope under the bar over one control step.
+
+        The window is the bar's extent widened by the farthest it can travel sideways in a
+        control step, from its speed and the largest acceleration of the applied force and
+        gravity.
+        """
+        x, vx = body.position.x, body.velocity.x
+        dt = self.control_dt
+        accel = self.force_scale * math.sqrt(2.0) / self.bar_mass + self.gravity
+        reach = self.bar_half_length + self.bar_radius + (abs(vx) + accel * dt) * dt
+        xs = self.curve.points[:, 0]
+        lo, hi = np.searchsorted(xs, (x - reach, x + reach))
+        # self._slopes[i] is the slope left of vertex i (0: level, before the first one).
+        window = self._slopes[lo : hi + 1]
+        return float(window.min()), float(window.max())
+
     def _simulate(self, action: NDArray[np.float64]) -> None:
-        space, body = self._space, self._body
-        assert space is not None and body is not None, "reset() must be called before step()"
+        space, body = self._scene()
         # The bar is the only dynamic body, so the applied force is folded into the space's
         # gravity as an acceleration: exact, and set once per control step instead of once
         # per substep (pymunk clears body forces after every step).
@@ -522,26 +587,51 @@ class WipeEnv(ConstrainedEnv):
         impulse = self._impulse
         impulse.total = 0.0
         h = self.physics_dt
+        # A physics step that moves the bar towards the ground (or a side wall) by more than
+        # half its capsule's radius could carry the core through that zero-thickness
+        # segment before a contact holds it; such a step is split into shorter ones. The
+        # gap to the ground under a point of the bar closes at `slope * vx - vy`, at most
+        # over the slopes the bar can be above during this control step; the gap to a side
+        # wall at `|vx|`, within one physics step of it.
+        catch = 0.5 * self.bar_radius / h
+        s_lo, s_hi = self._slope_range(body)
+        side = self.x_limit
         for _ in range(self.substeps):
-            space.step(h)
-            body.each_arbiter(impulse)
+            vx, vy = body.velocity
+            approach = max(s_lo * vx, s_hi * vx) - vy
+            if abs(vx) > approach and abs(body.position.x) + abs(vx) * h > side:
+                approach = abs(vx)
+            if approach <= catch:
+                space.step(h)
+                body.each_arbiter(impulse)
+            else:
+                n = math.ceil(approach / catch)
+                for _ in range(n):
+                    space.step(h / n)
+                    body.each_arbiter(impulse)
         self._f_normal = impulse.total / self.control_dt
         if not self.terminate_when_lost:
-            # The workspace holds the bar (see ConstrainedEnv._is_lost): its sides stop it,
-            # and it cannot rise more than max_lift above the surface.
+            # The workspace holds the bar (see ConstrainedEnv._is_lost). Its side walls'
+            # contacts leave the overlap of the last physics step, removed here so that the
+            # bar ends on the side: a sideways move that never takes the bar deeper into the
+            # ground than it was. It cannot rise more than max_lift above the surface (nor
+            # be held below its resting height there).
             x, y = body.position
             vx, vy = body.velocity
             if abs(x) > self.x_limit:
+                sunk = max(self.rest_height(x) - y, 0.0)
                 x, vx = math.copysign(self.x_limit, x), 0.0
+                y = max(y, self.rest_height(x) - sunk)
             top = float(self.curve.y(x)) + self.max_lift
+            if y > top:
+                top = max(top, self.rest_height(x))
             if y > top:
                 y, vy = top, min(vy, 0.0)
             if (x, y) != tuple(body.position):
                 body.position, body.velocity = (x, y), (vx, vy)
 
     def _observe(self) -> NDArray[np.float32]:
-        body = self._body
-        assert body is not None, "reset() must be called before step()"
+        _, body = self._scene()
         x, y = body.position
         vx, vy = body.velocity
         obs = np.array(
@@ -550,13 +640,15 @@ class WipeEnv(ConstrainedEnv):
         return np.clip(obs, self._obs_low, self._obs_high)
 
     def _is_lost(self) -> bool:
-        body = self._body
-        assert body is not None, "reset() must be called before step()"
+        _, body = self._scene()
         x, y = body.position
         if abs(x) > self.x_limit:
             return True
-        height = y - float(self.curve.y(x))
-        return height > self.max_lift or height < -_FELL_THROUGH
+        ground = float(self.curve.y(x))
+        # The same bound as the workspace's top in `_simulate`, so a bar held there is in.
+        if y > ground + self.max_lift and y > self.rest_height(x):
+            return True
+        return y - ground < -_FELL_THROUGH
 
     def _extra_info(self) -> dict[str, Any]:
         return {"f_normal": self._f_normal, "surface": self.curve.name}
@@ -574,8 +666,7 @@ class WipeEnv(ConstrainedEnv):
     def _draw(self, canvas: Any) -> None:
         from tcl_gym.envs import rendering as rd
 
-        body = self._body
-        assert body is not None, "reset() must be called before render()"
+        _, body = self._scene()
         violating = self._last_cost > 0.0
         (x0, x1), (y0, y1) = self._view_x, self._view_y
         pts = self.curve.points

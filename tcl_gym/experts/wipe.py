@@ -128,7 +128,7 @@ class WipeGreedy(ScriptedPolicy):
     | scenario | success | goal reached | violation rate | episodes violating |
     |---|---|---|---|---|
     | demo | 0.000 | 1.000 | 1.000 | 1.000 |
-    | sinusoidal | 0.000 | 1.000 | 0.769 | 1.000 |
+    | sinusoidal | 0.000 | 1.000 | 0.789 | 1.000 |
 
     Args:
         env: A ``TCL/Wipe-v0`` environment.
