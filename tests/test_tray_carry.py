@@ -106,9 +106,12 @@ def test_rail_holds_the_tray_in_the_workspace() -> None:
     env = TrayCarryEnv(object=slab)
     env.reset(seed=0)
     for _ in range(100):
-        obs, _, terminated, _, _ = env.step(np.array([1.0, 0.0], dtype=np.float32))
+        obs, _, terminated, _, info = env.step(np.array([1.0, 0.0], dtype=np.float32))
         assert not terminated and env.observation_space.contains(obs)
-    assert env.workspace - 0.01 < obs[0] <= env.workspace + 1e-3
+    # The rail's end holds it exactly there (not a joint's give beyond): lost is the fall only.
+    assert obs[0] == pytest.approx(env.workspace, abs=1e-6)
+    assert abs(env._tray.position.x) <= env.workspace
+    assert info["lost"] == (env._fallen_x is not None)
 
 
 def test_leaving_the_workspace_terminates() -> None:
@@ -165,6 +168,43 @@ def test_bad_object_density_and_friction() -> None:
         ObjectShape(parts=[BOX], density=0.0)
     with pytest.raises(ValueError, match="friction"):
         ObjectShape(parts=[BOX], friction=-1.0)
+    # A bool is not a number (True would be a density of 1).
+    with pytest.raises(ValueError, match="density"):
+        ObjectShape(parts=[BOX], density=True)
+    with pytest.raises(ValueError, match="friction"):
+        ObjectShape(parts=[BOX], friction=True)
+    with pytest.raises(ValueError, match="density"):
+        ObjectShape(parts=[BOX], density="6.25")  # type: ignore[arg-type]
+
+
+def _rect(x0: float, x1: float, y0: float, y1: float) -> list[tuple[float, float]]:
+    return [(x0, y0), (x1, y0), (x1, y1), (x0, y1)]
+
+
+@pytest.mark.parametrize(
+    ("parts", "side"),
+    [
+        ([_rect(0.0, 1e-9, 0.0, 1e-9)], "width"),  # tiny: no contact holds it
+        ([_rect(0.0, 0.04, 0.0, 0.001)], "height"),  # a 1 mm film
+        ([_rect(-50.0, 50.0, 0.0, 100.0)], "width"),  # huge
+        ([_rect(-0.02, 0.02, 0.0, 100.0)], "height"),  # a 100 m pole
+        ([_rect(-0.02, 0.02, 0.0, 0.1), _rect(9.98, 10.02, 0.0, 0.1)], "width"),  # 10 m apart
+        ([_rect(-0.02, 0.02, 0.0, 0.1), _rect(-0.02, 0.02, 10.0, 10.1)], "height"),
+    ],
+)
+def test_objects_that_do_not_fit_the_tray_raise(parts: Any, side: str) -> None:
+    with pytest.raises(ValueError, match=rf"`object`.* its {side} .* \[0.005, ") as err:
+        TrayCarryEnv(object={"parts": parts})
+    assert "tray_width" in str(err.value) or "workspace" in str(err.value)
+
+
+def test_objects_at_the_size_limits_stand() -> None:
+    wide = {"parts": [_rect(-0.2, 0.2, 0.0, 0.005)], "name": "plate"}
+    env = TrayCarryEnv(object=wide)
+    _, info = env.reset(seed=0)
+    for _ in range(10):
+        _, _, _, _, info = env.step(np.zeros(2))
+    assert not info["lost"] and info["cost"] == 0.0
 
 
 # ---------------------------------------------------------------- kwargs

@@ -22,6 +22,7 @@ from tcl_gym.envs.base import (
     check_int,
     check_numbers,
     goal_reward,
+    is_finite_number,
 )
 
 #: Observation layout: tray block, object block (7 each), then the goal.
@@ -98,7 +99,8 @@ class ObjectShape:
 
     Raises:
         ValueError: A part has fewer than 3 vertices, a NaN or inf, zero area or is not
-            convex, or density/friction is not finite and positive/non-negative.
+            convex, or density/friction is not a finite number (a ``bool`` is not one) > 0
+            / >= 0. The environments also check the object's size (``size``).
     """
 
     parts: Sequence[Sequence[tuple[float, float]]]
@@ -114,17 +116,24 @@ class ObjectShape:
         if len(self.parts) == 0:
             raise ValueError("ObjectShape: `parts` is empty; give at least one convex polygon.")
         parts = tuple(_check_part(i, p) for i, p in enumerate(self.parts))
-        if not (math.isfinite(self.density) and self.density > 0.0):
+        if not (is_finite_number(self.density) and self.density > 0.0):
             raise ValueError(
                 f"ObjectShape: `density` must be finite and > 0 (kg/m^2), got {self.density!r}."
             )
-        if not (math.isfinite(self.friction) and self.friction >= 0.0):
+        if not (is_finite_number(self.friction) and self.friction >= 0.0):
             raise ValueError(
                 f"ObjectShape: `friction` must be finite and >= 0, got {self.friction!r}."
             )
         object.__setattr__(self, "parts", parts)
         object.__setattr__(self, "density", float(self.density))
         object.__setattr__(self, "friction", float(self.friction))
+
+    @property
+    def size(self) -> tuple[float, float]:
+        """Width and height of the bounding box of the parts (m)."""
+        pts = np.concatenate([np.asarray(p) for p in self.parts])
+        width, height = np.ptp(pts, axis=0)
+        return float(width), float(height)
 
     @property
     def area(self) -> float:
@@ -217,6 +226,10 @@ OBJECTS: dict[str, ObjectShape] = {
 }
 
 START_GOALS = ("demo", "random")
+
+#: Smallest width and height of an object (m): 50 times the 0.1 mm of overlap that the
+#: contact solver allows (pymunk's ``collision_slop``), so that contacts hold it on the tray.
+MIN_OBJECT_SIZE = 0.005
 
 
 def _resolve_object(spec: Any) -> ObjectShape:
@@ -345,6 +358,24 @@ class TrayCarryTask:
         high = np.array([*block, *block, self.goal_range], dtype=np.float32)
         self._obs_low = (-high).astype(np.float64)
         self._obs_high = high.astype(np.float64)
+
+    def _check_object_size(self, shape: ObjectShape) -> None:
+        """Raise ``ValueError`` unless the object's size suits the tray and the workspace.
+
+        Call after :meth:`_set_task_args`, with ``tray_width`` set.
+        """
+        width, height = shape.size
+        for side, value, high, why in (
+            ("width", width, self.tray_width, "tray_width: it must fit on the tray"),
+            ("height", height, self.workspace, "workspace: the rail's half-length"),
+        ):
+            if not MIN_OBJECT_SIZE <= value <= high:
+                raise ValueError(
+                    f"{type(self).__name__}: `object` {shape.name!r} is {width:.3g} m wide and "
+                    f"{height:.3g} m high; its {side} (over all parts) must lie in "
+                    f"[{MIN_OBJECT_SIZE}, {high:g}] m: at least {MIN_OBJECT_SIZE} m so that "
+                    f"the contacts (0.1 mm of allowed overlap) hold it, at most {why}."
+                )
 
     def _task_spaces(self) -> tuple[gym.spaces.Box, gym.spaces.Box]:
         """The observation and action spaces (call after :meth:`_set_task_args`)."""
@@ -512,7 +543,10 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
       default the episode runs on: the object is then observed lying upside down where it
       fell (angular terms of ``θ_obj = 180`` deg, zero velocities), so every further step
       costs 1 and the goal cannot be reached, and the rail's ends hold the tray inside
-      ``|x_tray| <= workspace``. With ``terminate_when_lost=True`` a fall, or the tray
+      ``|x_tray| <= workspace`` (a joint limit; the up to one physics step's motion that
+      its solver lets the tray pass it at impact is removed at the end of the control step
+      by shifting tray and object back together, a rigid move that changes no contact).
+      With ``terminate_when_lost=True`` a fall, or the tray
       leaving the workspace, ends the episode (``terminated``) instead. Full-length
       episodes are the default because with the paper's negative distance reward an agent
       that can end its episode early learns to (see ``ConstrainedEnv``).
@@ -551,7 +585,11 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
     | ``demo_noise`` | ``float`` | 0.05 | half-width of the uniform variation of ``"demo"`` (m) |
 
     Every argument is kept as an attribute of the same name; the resolved object is
-    ``object_shape`` (an :class:`ObjectShape`).
+    ``object_shape`` (an :class:`ObjectShape`). An object's width (over all its parts)
+    must lie in ``[0.005, tray_width]`` m and its height in ``[0.005, workspace]`` m (the
+    scene's scale, the rail's half-length): smaller, the contacts (0.1 mm of allowed
+    overlap) cannot hold it; wider, it does not fit on the tray. Others raise
+    ``ValueError``.
 
     ## Scenarios
 
@@ -715,6 +753,7 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
             demo_goal=demo_goal,
             demo_noise=demo_noise,
         )
+        self._check_object_size(self.object_shape)
         self.observation_space, self.action_space = self._task_spaces()
 
         shape = self.object_shape
@@ -796,7 +835,8 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
         self._fallen_x = None
 
     def _simulate(self, action: NDArray[np.float64]) -> None:
-        assert self._space is not None, "call reset() before step()"
+        if self._space is None:
+            raise gym.error.ResetNeeded("TrayCarryEnv: call reset() before step().")
         force, torque = self.max_force * float(action[0]), self.max_torque * float(action[1])
         tray, step, h = self._tray, self._space.step, self.physics_dt
         b, k, c = self.linear_damping, self.tilt_stiffness, self.tilt_damping
@@ -805,6 +845,15 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
             tray.force = (force - b * tray.velocity.x, 0.0)
             tray.torque = torque - k * tray.angle - c * tray.angular_velocity
             step(h)
+        beyond = abs(tray.position.x) - self.workspace
+        if beyond > 0.0 and not self.terminate_when_lost:
+            # The rail's end is a joint limit, whose solver leaves the tray up to one physics
+            # step's motion past it at impact; tray and object are shifted back together,
+            # a rigid move that changes no contact (they touch nothing else).
+            shift = pymunk.Vec2d(-math.copysign(beyond, tray.position.x), 0.0)
+            tray.position += shift
+            if self._fallen_x is None:
+                self._object.position += shift
         if self._fallen_x is None and not self.terminate_when_lost and self._object_fell():
             # A fallen object stays fallen for the rest of the episode (see
             # ConstrainedEnv._is_lost): it leaves the simulation and is observed lying upside

@@ -107,8 +107,10 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     Dynamics along the rail: the commanded force acts on the arm's Cartesian inertia at the
     tool, with the tray: 4.1 kg at the rail's centre, 5.5-6.0 kg at ``x = ±0.3`` and
     6.6-7.0 kg at the rail's ends (the Panda's, measured; see :meth:`rail_mass`), against
-    the controller's damping ``linear_damping``; soft rail ends (``rail_stiffness``) hold
-    the tray within ``|x_tray| <= workspace``. The tilt follows ``tau - tilt_stiffness *
+    the controller's damping ``linear_damping``; soft rail ends (``rail_stiffness``) push
+    the tray back beyond ``|x_tray| = workspace``: springs, which at the default stiffness it
+    passes by under 4 cm at full force (3.6 cm measured, the bar and the T, pushed from the
+    far end). The tilt follows ``tau - tilt_stiffness *
     theta - tilt_damping * theta_dot`` on the wrist's rotational inertia about the tray's
     axis (0.31-0.38 kg m^2, about critically damped): full torque holds ``max_torque /
     tilt_stiffness`` = 14 deg, as in the 2D env. Full force accelerates the tray at up to
@@ -121,7 +123,8 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     extruded ``object_depth`` along world ``x``, with the same mass: axis-aligned
     rectangles become MuJoCo boxes, other convex parts convex meshes (with ``multiccd``
     so that they stand on a face). Contact friction is ``object.friction *
-    tray_friction`` (0.8) on both surfaces.
+    tray_friction`` (0.8) on both surfaces. An object's width must lie in ``[0.005,
+    tray_width]`` m and its height in ``[0.005, workspace]`` m, as in the 2D env.
 
     ## Action Space
 
@@ -375,6 +378,7 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
         self.tray_mass = float(tray_mass)
         self.tray_friction = float(tray_friction)
         self.object_depth = float(object_depth)
+        self._check_object_size(self.object_shape)
         self.joint_damping = float(joint_damping)
         self.armature = float(armature)
         self.gravity = 9.81
