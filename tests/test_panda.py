@@ -29,6 +29,9 @@ from tcl_gym.experts.panda_tray_carry import PandaTrayCarryExpert  # noqa: E402
 
 IDS = tcl_gym.ENV_IDS_PANDA
 
+#: A wall of slope +-2: over the path and reach, 3 m of arc.
+ZIGZAG = [[x, 0.2 + 0.02 * (i % 2)] for i, x in enumerate(np.arange(-1.5, 1.51, 0.01))]
+
 
 def greedy(env: gym.Env[Any, Any]) -> Any:
     if isinstance(env.unwrapped, PandaTrayCarryEnv):
@@ -157,6 +160,15 @@ def test_bad_actions_raise_naming_env_and_action(env_id: str) -> None:
         ("TCL/PandaWallFollow-v0", {"wall": "zigzag"}, "'demo', 'sinusoidal'"),
         ("TCL/PandaWallFollow-v0", {"band": (0.1, 0.05)}, "low < high"),
         ("TCL/PandaWallFollow-v0", {"wall": lambda x: 4.0 * x**2}, "reach"),
+        # The tip's plane at the wall's top: it would pass over the wall.
+        ("TCL/PandaWallFollow-v0", {"plane_height": 0.19}, "wall_height"),
+        # A wall ending inside reach, round which the tip could walk.
+        ("TCL/PandaWallFollow-v0", {"wall": [[-0.6, 0.2], [0.6, 0.2]]}, "must cover"),
+        # A wall longer than its boxes cover without gaps.
+        ("TCL/PandaWallFollow-v0", {"wall": ZIGZAG}, "boxes"),
+        # Objects that do not fit on the tray.
+        ("TCL/PandaTrayCarry-v0", {"object": {"parts": [[(0, 0), (1, 0), (1, 1)]]}}, "width"),
+        ("TCL/PandaTrayCarry-v0", {"object": {"parts": [[(0, 0), (1e-4, 0), (0, 1e-4)]]}}, "0.005"),
     ],
 )
 def test_bad_constructor_values_list_the_valid_ones(
@@ -164,6 +176,29 @@ def test_bad_constructor_values_list_the_valid_ones(
 ) -> None:
     with pytest.raises(ValueError, match=listed):
         gym.make(env_id, **kwargs).reset(seed=0)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_step_and_render_need_a_reset(env_id: str) -> None:
+    env = gym.make(env_id, render_mode="rgb_array").unwrapped  # no OrderEnforcing wrapper
+    for call in (lambda: env.step(np.zeros(2)), env.render):
+        with pytest.raises(gym.error.ResetNeeded, match="reset"):
+            call()
+    env.reset(seed=0)
+    env.step(np.zeros(2))
+    env.close()
+    with pytest.raises(gym.error.ResetNeeded):
+        env.step(np.zeros(2))
+
+
+def test_controller_arguments_are_checked() -> None:
+    env = PandaWallFollowEnv()
+    common = {"stiffness": [1.0] * 6, "damping": [1.0] * 6, "posture": [0.0] * 7}
+    for arg, bad in (("stiffness", [1.0] * 3), ("damping", [1.0] * 7), ("posture", [0.0] * 6)):
+        with pytest.raises(ValueError, match=arg):
+            panda_base.OperationalSpaceController(
+                env.model, env.data, "tcp", **{**common, arg: bad}
+            )
 
 
 # ---------------------------------------------------------------- the controller
@@ -254,6 +289,17 @@ def test_wall_stops_the_tip() -> None:
         assert obs[2] > env.agent_radius - 3e-3
     assert info["cost"] == 1.0
     assert abs(env.data.site_xpos[env._tcp, 2] - env.plane_height) < 0.02
+
+
+def test_pressed_along_the_wall_the_tip_never_climbs_over_it() -> None:
+    env = PandaWallFollowEnv()
+    env.reset(seed=0)
+    for _ in range(30):
+        _, _, _, _, info = env.step(np.array([1.0, -1.0]))
+        p = env._tip_task()
+        assert p[1] > float(env.curve.y(p[0]))  # on the wall's side
+        assert env.data.site_xpos[env._tcp, 2] < env.wall_height - env.agent_radius + 1e-3
+        assert not info["lost"]
 
 
 def test_wall_start_sits_at_band_centre_and_free_motion_follows_the_action() -> None:

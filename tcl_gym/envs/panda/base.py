@@ -266,7 +266,12 @@ class OperationalSpaceController:
         self._qpos = slice(int(qpos_ids[0]), int(qpos_ids[0]) + 7)
         self.stiffness = np.asarray(stiffness, dtype=np.float64).copy()
         self.damping = np.asarray(damping, dtype=np.float64).copy()
-        assert self.stiffness.shape == (6,) and self.damping.shape == (6,), "6 gains each"
+        if self.stiffness.shape != (6,) or self.damping.shape != (6,):
+            raise ValueError(
+                "OperationalSpaceController: `stiffness` and `damping` need 6 values each "
+                f"(x, y, z, rx, ry, rz), got shapes {self.stiffness.shape} and "
+                f"{self.damping.shape}."
+            )
         self.nullspace_stiffness = float(nullspace_stiffness)
         self.posture = np.asarray(posture, dtype=np.float64)
         self.nullspace_damping = float(nullspace_damping)
@@ -296,7 +301,10 @@ class OperationalSpaceController:
     @posture.setter
     def posture(self, value: Any) -> None:
         q0 = np.asarray(value, dtype=np.float64).copy()
-        assert q0.shape == (7,), "7 posture angles"
+        if q0.shape != (7,):
+            raise ValueError(
+                f"OperationalSpaceController: `posture` needs 7 joint angles, got shape {q0.shape}."
+            )
         self._posture = q0
         self._posture_force = self.nullspace_stiffness * q0
 
@@ -572,6 +580,7 @@ class PandaEnv(ConstrainedEnv):
                 'render_mode="rgb_array" to gym.make.'
             )
             return None
+        self._check_reset("render")
         if self._renderer is None:
             self._renderer = make_renderer(
                 self.model, self.render_width, self.render_height, type(self).__name__

@@ -13,7 +13,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tcl_gym.envs.base import FloatArray, check_number_tuple, check_numbers
-from tcl_gym.envs.curves import Curve, CurveSpec, resolve_curve
+from tcl_gym.envs.curves import Curve, CurveSpec, check_span, resolve_curve
 from tcl_gym.envs.panda.base import (
     RGBA_BAND,
     RGBA_GOAL,
@@ -26,6 +26,7 @@ from tcl_gym.envs.panda.base import (
     compile_panda,
     load_panda_spec,
     mujoco,
+    quat_from_axes,
     solve_ik,
 )
 from tcl_gym.envs.wall_follow import WALL_FAMILIES, WALL_VERTICES, WALL_X_RANGE, WallFollowTask
@@ -95,7 +96,17 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
     the real robot. The wall is a chain of
     ``WALL_SEGMENTS`` boxes along the curve (mocap bodies placed at each reset), which the
     tip touches but cannot pass; ``d_wall`` is the exact distance from the tip's centre to
-    the curve's polyline in the task plane, as in the 2D env.
+    the curve's polyline in the task plane, as in the 2D env. The boxes span the path
+    ``+- 0.3`` m and ``reach``'s extent along the wall (so the tip cannot walk round an end
+    of the wall); a wall whose polyline does not cover that, or longer than the boxes
+    cover without gaps (2.4 m of arc), raises ``ValueError`` at reset.
+
+    The workspace's bounds are physical: invisible planes, paired with the tip only, on the
+    four sides of ``reach`` (``agent_radius`` outside it, so the tip's centre stops on its
+    edge; absent with ``terminate_when_lost=True``) and a ceiling at the wall's top. The
+    solver resolves them with the wall: pushed hard into the wall, sliding along it,
+    the arm can lift the tip out of its plane (3.5 cm measured, with or without the force
+    cap), up to ``wall_height - agent_radius`` and never over the wall.
 
     ## Action Space
 
@@ -139,7 +150,8 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
 
     * The task is lost (``info["lost"]``) when the tip is more than 2 cm outside ``reach``.
       With ``terminate_when_lost=True`` that ends the episode (``terminated``); by default
-      the target is clipped to ``reach``, so the tip stays inside, and episodes run on.
+      the target is clipped to ``reach`` and ``reach``'s sides stop the tip (within the
+      contacts' give, under 1 mm), and episodes run on.
     * ``truncated`` after T = 100 steps (the registry's time limit).
 
     ## Arguments
@@ -156,7 +168,7 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
     | ``position_noise`` | ``float`` | 0.03 | half-range of both foot points' x (m) |
     | ``agent_radius`` | ``float`` | 0.015 | radius of the tip (m), ``< band[0]`` |
     | ``plane_height`` | ``float`` | 0.15 | height of the tip's plane (m) |
-    | ``wall_height`` | ``float`` | 0.2 | m |
+    | ``wall_height`` | ``float`` | 0.2 | m, ``> plane_height + agent_radius`` |
     | ``move_time`` | ``float`` | 0.07 | time the target takes to move, of the 0.1 s step (s) |
     | ``stiffness`` | ``float`` | 4000.0 | controller stiffness in the plane (N/m) |
     | ``force_limit`` | ``float`` | 30.0 | cap on the controller's translational force (N) |
@@ -295,6 +307,11 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
             raise ValueError(
                 f"{name}: reach must be (x_min, x_max, y_min, y_max) with min < max, got {reach}."
             )
+        if not plane_height + agent_radius < wall_height:
+            raise ValueError(
+                f"{name}: plane_height + agent_radius ({plane_height + agent_radius!r}) must be "
+                f"below wall_height ({wall_height!r}), or the tip passes over the wall."
+            )
         self.band = (band_lo, band_hi)
         self.band_centre = 0.5 * (band_lo + band_hi)
         self.max_step = float(max_step)
@@ -364,6 +381,33 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
         stylus.add_site(name="tcp", pos=[0.0, 0.0, length], size=[0.004, 0.004, 0.004])
         # The floor stops the tip too (a pair, as the tip is outside the broad phase).
         spec.add_pair(geomname1="tip", geomname2="floor", condim=1, solref=[0.002, 1.0])
+        # The workspace's bounds hold the tip through the solver, with the wall: invisible
+        # planes facing inwards, a ceiling at the wall's top (so that no push lifts the tip
+        # over the wall) and, unless leaving ends the episode, the four sides of `reach`
+        # agent_radius outside it (so the tip's centre stops on reach's edges).
+        r = self.agent_radius
+        x0, x1, y0, y1 = self.reach
+        bounds = [("ceiling", (0.0, 0.0, self.wall_height), (1, 0, 0), (0, 0, -1))]
+        if not self.terminate_when_lost:
+            bounds += [
+                ("reach_x0", (x0 - r, 0.0, 0.0), (0, 1, 0), (1, 0, 0)),
+                ("reach_x1", (x1 + r, 0.0, 0.0), (0, 1, 0), (-1, 0, 0)),
+                ("reach_y0", (0.0, y0 - r, 0.0), (1, 0, 0), (0, 1, 0)),
+                ("reach_y1", (0.0, y1 + r, 0.0), (1, 0, 0), (0, -1, 0)),
+            ]
+        for bound, pos, x_axis, normal in bounds:
+            spec.worldbody.add_geom(
+                name=bound,
+                type=mujoco.mjtGeom.mjGEOM_PLANE,
+                size=[3.0, 3.0, 0.05],
+                pos=list(pos),
+                quat=quat_from_axes(x_axis, normal).tolist(),
+                contype=0,
+                conaffinity=0,
+                group=3,  # not drawn
+                rgba=[0.0, 0.0, 0.0, 0.0],
+            )
+            spec.add_pair(geomname1="tip", geomname2=bound, condim=1, solref=[0.002, 1.0])
         half = [0.5 * _SEGMENT_LENGTH, 0.5 * _WALL_THICKNESS, 0.5 * self.wall_height]
         for i in range(WALL_SEGMENTS):
             body = spec.worldbody.add_body(name=f"wall{i}", mocap=True, pos=[2.0, 0.0, 0.0])
@@ -459,9 +503,21 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
                     f"Panda's reach {self.reach}; use a flatter wall or start_x/goal_x "
                     "closer together."
                 )
+        # The wall spans the path and reach's extent along it (task x = world y - origin y),
+        # so that the tip cannot walk round one of its ends.
+        margin = self.agent_radius + 0.02
+        x_lo = min(lo - 0.3, self.reach[2] - self.origin[1] - margin)
+        x_hi = max(hi + 0.3, self.reach[3] - self.origin[1] + margin)
+        check_span(
+            self.curve,
+            (x_lo, x_hi),
+            owner=type(self).__name__,
+            what="wall",
+            why="the path +- 0.3 m and reach's extent along the wall",
+        )
         model, data = self.model, self.data
         mujoco.mj_resetData(model, data)
-        self._place_wall(lo - 0.3, hi + 0.3)
+        self._place_wall(x_lo, x_hi)
         target = np.array([*self.to_world(self.start), self.plane_height])
         solve_ik(model, data, self._tcp, target, self._down_mat, self._posture)
         mujoco.mj_forward(model, data)
@@ -472,6 +528,13 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
         xs = np.linspace(x_lo, x_hi, 400)
         pts = np.stack([xs, self.curve.y(xs)], axis=1)
         arc = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(pts, axis=0), axis=1))])
+        if arc[-1] > WALL_SEGMENTS * _SEGMENT_LENGTH:
+            raise ValueError(
+                f"{type(self).__name__}: wall {self.curve.name!r} is {arc[-1]:.3g} m long over "
+                f"x in [{x_lo:.3g}, {x_hi:.3g}], longer than its {WALL_SEGMENTS} boxes of "
+                f"{_SEGMENT_LENGTH} m cover without gaps; use a flatter wall or a smaller "
+                "`reach`."
+            )
         s = np.linspace(0.0, arc[-1], WALL_SEGMENTS + 1)
         ends = np.stack([np.interp(s, arc, pts[:, 0]), np.interp(s, arc, pts[:, 1])], axis=1)
         a, b = ends[:-1], ends[1:]
@@ -526,8 +589,9 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
         return bool(x0 <= world_xy[0] <= x1 and y0 <= world_xy[1] <= y1)
 
     def _is_lost(self) -> bool:
-        # The clipped target keeps the tip in `reach` up to the controller's overshoot;
-        # 2 cm of tolerance keeps that from counting as leaving it.
+        # Reach's sides hold the tip unless leaving ends the episode; then the clipped target
+        # keeps it in `reach` up to the controller's overshoot, which 2 cm of tolerance keeps
+        # from counting as leaving it.
         x, y = self.data.site_xpos[self._tcp, :2]
         x0, x1, y0, y1 = self.reach
         tol = 0.02
