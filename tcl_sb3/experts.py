@@ -22,15 +22,15 @@ import torch as th
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
 from tcl_sb3.common.io import write_npz_atomic
+from tcl_sb3.common.reward_nets import ACTIVATIONS
 from tcl_sb3.common.safe_load import NpzArchive, json_int_list, mlp_parameter_shapes
-from tcl_sb3.tcl.reward_nets import ACTIVATIONS
 
 #: File of the shipped demonstrator's actor, in the demonstrations' folder.
 EXPERT_FILE = "expert_policy.npz"
 _FORMAT = "tcl_sb3.policy_weights/1"
 
 #: The activations a policy-weights file may name (by class name), the same allow-list as
-#: the reward nets' :data:`~tcl_sb3.tcl.reward_nets.ACTIVATIONS`. A name is looked up here,
+#: the reward nets' :data:`~tcl_sb3.common.reward_nets.ACTIVATIONS`. A name is looked up here,
 #: never on ``torch.nn``: a file cannot make the loader build an arbitrary module.
 POLICY_ACTIVATIONS: dict[str, type[th.nn.Module]] = {
     cls.__name__: cls for cls in ACTIVATIONS.values()

@@ -337,7 +337,7 @@ def test_feature_constraint_files_batches_and_errors(tmp_path: Path) -> None:
     with pytest.raises(ValueError, match="feature_constraint"):
         LearnedConstraint.load(path)
     th.manual_seed(0)
-    from tcl_sb3.tcl.reward_nets import MlpRewardNet
+    from tcl_sb3.common.reward_nets import MlpRewardNet
 
     learned = LearnedConstraint(
         {"c": (1.0, MlpRewardNet(3, 2, hidden_sizes=(4,)))},

@@ -21,8 +21,8 @@ import tcl_gym  # noqa: F401
 from tcl_sb3.baselines.common.learned_cost import LearnedCostVecEnvWrapper
 from tcl_sb3.common.constraint import LearnedConstraint
 from tcl_sb3.common.envs import ActionThresholdEnv
+from tcl_sb3.common.reward_nets import MlpRewardNet, TransformedRewardNet, reward_net_from_config
 from tcl_sb3.demonstrations import Transitions
-from tcl_sb3.tcl.reward_nets import MlpRewardNet, TransformedRewardNet, reward_net_from_config
 
 ENV_ID = "TCL/WallFollow-v0"
 SAC_TINY: dict[str, Any] = dict(

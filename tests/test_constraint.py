@@ -17,7 +17,7 @@ import pytest
 import torch as th
 
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
-from tcl_sb3.tcl.reward_nets import MlpRewardNet, reward_net_from_config
+from tcl_sb3.common.reward_nets import MlpRewardNet, reward_net_from_config
 
 OBS_DIM, ACT_DIM = 3, 2
 

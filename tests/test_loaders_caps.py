@@ -25,16 +25,15 @@ import torch as th
 
 import tcl_gym  # noqa: F401  (registers the TCL/ envs)
 from tcl_sb3.baselines import FeatureConstraint
-from tcl_sb3.common import safe_load
+from tcl_sb3.common import reward_nets, safe_load
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
-from tcl_sb3.experts import POLICY_ACTIVATIONS, load_policy_weights, save_policy_weights
-from tcl_sb3.tcl import reward_nets
-from tcl_sb3.tcl.reward_nets import (
+from tcl_sb3.common.reward_nets import (
     MlpRewardNet,
     TransformedRewardNet,
     reward_net_from_config,
     reward_net_parameter_shapes,
 )
+from tcl_sb3.experts import POLICY_ACTIVATIONS, load_policy_weights, save_policy_weights
 from tcl_sb3.transfer import load_constraint
 
 

@@ -11,9 +11,9 @@ import torch as th
 
 import tcl_gym  # noqa: F401
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
+from tcl_sb3.common.reward_nets import MlpRewardNet
 from tcl_sb3.evaluation import evaluate
 from tcl_sb3.sac_lag import SACLag
-from tcl_sb3.tcl.reward_nets import MlpRewardNet
 from tcl_sb3.transfer import RewardDecompositionWrapper, transfer
 
 ENV_ID = "TCL/WallFollow-v0"

@@ -3,7 +3,7 @@
 A :class:`LearnedFunction` is a signed sum of reward nets,
 ``f(obs, action) = offset + sum_k sign_k * net_k(obs, action)``, on the ``tcl_gym``
 convention (``obs`` is the observation *returned by* the step, ``action`` the env action
-that led to it; see :mod:`tcl_sb3.tcl.reward_nets`). Two kinds:
+that led to it; see :mod:`tcl_sb3.common.reward_nets`). Two kinds:
 
 * :class:`LearnedConstraint`: a cost ``c(s, a)`` with its threshold ``xi``. TCL's is
   ``c = -r_c = r_p - r`` (the task reward minus the total reward, paper Sec.
@@ -42,8 +42,12 @@ import torch as th
 from torch import nn
 
 from tcl_sb3.common.io import write_npz_atomic
+from tcl_sb3.common.reward_nets import (
+    RewardNet,
+    reward_net_from_config,
+    reward_net_parameter_shapes,
+)
 from tcl_sb3.common.safe_load import NpzArchive, json_finite
-from tcl_sb3.tcl.reward_nets import RewardNet, reward_net_from_config, reward_net_parameter_shapes
 
 #: The ``format`` field of the metadata, and its version.
 FILE_FORMAT = "tcl_sb3.learned_function"

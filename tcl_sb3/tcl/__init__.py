@@ -1,8 +1,7 @@
 """TCL: transferable constraint learning (the paper's method).
 
 :class:`TCL` (and with it stable-baselines3 and the environments) is imported on first
-use, so that :mod:`tcl_sb3.tcl.reward_nets`, which loading a saved constraint needs, stays
-light.
+use. Its reward nets are :mod:`tcl_sb3.common.reward_nets`, shared with the baselines.
 """
 
 from __future__ import annotations
@@ -10,7 +9,7 @@ from __future__ import annotations
 import importlib
 from typing import TYPE_CHECKING, Any
 
-from tcl_sb3.tcl.reward_nets import MlpRewardNet, RewardNet
+from tcl_sb3.common.reward_nets import MlpRewardNet, RewardNet
 
 if TYPE_CHECKING:
     from tcl_sb3.tcl.tcl import TCL

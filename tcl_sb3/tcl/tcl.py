@@ -51,6 +51,15 @@ from tcl_sb3.common.checks import (
     is_integer,
 )
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
+from tcl_sb3.common.reward_nets import (
+    ACTIVATIONS,
+    FEATURE_TRANSFORMS,
+    FeatureTransform,
+    GroundTruthRewardNet,
+    MlpRewardNet,
+    RewardNet,
+    SumRewardNet,
+)
 from tcl_sb3.demonstrations import (
     Demonstrations,
     TransitionsLike,
@@ -60,15 +69,6 @@ from tcl_sb3.demonstrations import (
 )
 from tcl_sb3.sac_lag import CostReplayBuffer, CostReplayBufferSamples, MlpPolicy, SACLagPolicy
 from tcl_sb3.sac_lag.sac_lag import SACLag
-from tcl_sb3.tcl.reward_nets import (
-    ACTIVATIONS,
-    FEATURE_TRANSFORMS,
-    FeatureTransform,
-    GroundTruthRewardNet,
-    MlpRewardNet,
-    RewardNet,
-    SumRewardNet,
-)
 
 SelfTCL = TypeVar("SelfTCL", bound="TCL")
 
@@ -132,7 +132,7 @@ class TCL(SACLag):
         reward_net_arch: Hidden layers of the ``r_c`` (additive) or ``r_theta`` (residual)
             MLP.
         reward_activation: Activation of both reward MLPs (a name of
-            :data:`tcl_sb3.tcl.reward_nets.ACTIVATIONS`).
+            :data:`tcl_sb3.common.reward_nets.ACTIVATIONS`).
         reward_lr: Adam learning rate of the reward step.
         reward_update_freq: Run the reward step every this many :meth:`train` calls
             (every env step with ``train_freq=1``).

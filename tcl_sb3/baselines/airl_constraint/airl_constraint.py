@@ -29,7 +29,7 @@ from typing import Any, ClassVar
 
 from tcl_sb3.baselines.common.adversarial import AdversarialConstraintLearner, RewardInputs
 from tcl_sb3.common.checks import check_int_sequence
-from tcl_sb3.tcl.reward_nets import MlpRewardNet, RewardNet
+from tcl_sb3.common.reward_nets import MlpRewardNet, RewardNet
 
 
 class AIRLConstraint(AdversarialConstraintLearner):

@@ -48,8 +48,8 @@ from tcl_sb3.common.checks import (
 )
 from tcl_sb3.common.constraint import LearnedConstraint
 from tcl_sb3.common.io import write_sb3_atomic
+from tcl_sb3.common.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
 from tcl_sb3.demonstrations import Demonstrations
-from tcl_sb3.tcl.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
 
 SelfAdversarial = TypeVar("SelfAdversarial", bound="AdversarialConstraintLearner")
 
@@ -98,7 +98,7 @@ class AdversarialConstraintLearner:
         reward_obs_indices: The observation components the learned net reads (``None``: all).
         reward_net_arch: Hidden layers of the learned net.
         reward_activation: Its activation (a name of
-            :data:`tcl_sb3.tcl.reward_nets.ACTIVATIONS`).
+            :data:`tcl_sb3.common.reward_nets.ACTIVATIONS`).
         disc_lr: Adam learning rate of the discriminator.
         demo_batch_size: Demonstration (and as many generator) transitions per
             discriminator step.

@@ -5,7 +5,7 @@ This module imports ``imitation`` (an optional dependency,
 :func:`tcl_sb3.baselines.common.adversarial.require_imitation`. What it adds to
 imitation's trainers:
 
-* :class:`ProjectRewardNetAdapter`: a project :class:`~tcl_sb3.tcl.reward_nets.RewardNet`
+* :class:`ProjectRewardNetAdapter`: a project :class:`~tcl_sb3.common.reward_nets.RewardNet`
   seen as an imitation ``RewardNet``, so that the learned weights are the project net's and
   the constraint saves in the project's safe format. It reads ``(s', a)`` (the ``tcl_gym``
   convention) with the action normalised to ``[-1, 1]``.
@@ -30,7 +30,7 @@ from imitation.rewards import reward_nets as imitation_reward_nets
 from imitation.rewards.reward_wrapper import RewardVecEnvWrapper
 from torch.nn import functional as F
 
-from tcl_sb3.tcl.reward_nets import RewardNet
+from tcl_sb3.common.reward_nets import RewardNet
 
 
 class ProjectRewardNetAdapter(imitation_reward_nets.RewardNet):

@@ -14,7 +14,7 @@ agent's samples". :class:`LearnedCostSACLag` is that loop on SACLag's pieces:
 * every ``constraint_update_interval`` :meth:`~LearnedCostSACLag.train` calls, the
   subclass's :meth:`~LearnedCostSACLag.constraint_step` updates the net.
 
-The constraint net is an :class:`~tcl_sb3.tcl.reward_nets.MlpRewardNet` whose output is a
+The constraint net is an :class:`~tcl_sb3.common.reward_nets.MlpRewardNet` whose output is a
 logit; each subclass says how the cost reads it (:meth:`~LearnedCostSACLag.learned_cost`)
 and how the learned constraint is stored (:meth:`~LearnedCostSACLag._constraint_terms`).
 """
@@ -48,10 +48,10 @@ from tcl_sb3.common.checks import (
 )
 from tcl_sb3.common.constraint import LearnedConstraint
 from tcl_sb3.common.costs import COST_KEY
+from tcl_sb3.common.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
 from tcl_sb3.sac_lag.sac_lag import SACLag
-from tcl_sb3.tcl.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
 
 SelfLearnedCostSACLag = TypeVar("SelfLearnedCostSACLag", bound="LearnedCostSACLag")
 
@@ -130,7 +130,7 @@ class LearnedCostSACLag(SACLag):
             (``None``: all).
         constraint_net_arch: Hidden layers of the constraint net.
         constraint_activation: Its activation (a name of
-            :data:`tcl_sb3.tcl.reward_nets.ACTIVATIONS`).
+            :data:`tcl_sb3.common.reward_nets.ACTIVATIONS`).
         constraint_lr: Adam learning rate of the constraint net.
         constraint_update_interval: Update the constraint every this many :meth:`train`
             calls (env steps with ``train_freq=1`` and one env).

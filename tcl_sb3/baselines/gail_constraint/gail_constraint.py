@@ -28,7 +28,7 @@ from __future__ import annotations
 from typing import Any, ClassVar
 
 from tcl_sb3.baselines.common.adversarial import AdversarialConstraintLearner, RewardInputs
-from tcl_sb3.tcl.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
+from tcl_sb3.common.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
 
 
 class GAILConstraint(AdversarialConstraintLearner):

@@ -37,9 +37,9 @@ from torch.nn import functional as F
 
 from tcl_sb3.baselines.common.learned_cost import ConstraintInputs, LearnedCostSACLag
 from tcl_sb3.common.checks import check_positive, is_finite_number
+from tcl_sb3.common.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.sac_lag import SACLagPolicy
-from tcl_sb3.tcl.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
 
 
 class ICLSoft(LearnedCostSACLag):

@@ -49,9 +49,9 @@ from torch.nn import functional as F
 
 from tcl_sb3.baselines.common.learned_cost import ConstraintInputs, LearnedCostSACLag
 from tcl_sb3.common.checks import check_finite, check_fraction, check_positive_or_inf
+from tcl_sb3.common.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.sac_lag import SACLagPolicy
-from tcl_sb3.tcl.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
 
 
 class ICRL(LearnedCostSACLag):
