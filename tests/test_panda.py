@@ -15,7 +15,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import tcl_gym
-from tcl_gym.envs.tray_carry import ObjectShape
+from tcl_gym.envs.tray_objects import ObjectShape
 from tcl_gym.experts.tray_carry import TrayCarryGreedy
 from tcl_gym.experts.wall_follow import WallFollowExpert, WallFollowGreedy
 

@@ -14,7 +14,8 @@ import numpy as np
 import pytest
 
 import tcl_gym  # noqa: F401
-from tcl_gym.envs.tray_carry import OBJECTS, ObjectShape, TrayCarryEnv
+from tcl_gym.envs.tray_carry import TrayCarryEnv
+from tcl_gym.envs.tray_objects import OBJECTS, ObjectShape
 from tcl_gym.experts.base import ScriptedPolicy
 from tcl_gym.experts.tray_carry import TrayCarryExpert, TrayCarryGreedy
 

@@ -6,8 +6,7 @@ See :class:`TrayCarryEnv`.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from collections.abc import Mapping
 from typing import Any, ClassVar
 
 import gymnasium as gym
@@ -22,7 +21,12 @@ from tcl_gym.envs.base import (
     check_int,
     check_numbers,
     goal_reward,
-    is_finite_number,
+)
+from tcl_gym.envs.tray_objects import (
+    MIN_OBJECT_SIZE,
+    START_GOALS,
+    ObjectShape,
+    resolve_object,
 )
 
 #: Observation layout: tray block, object block (7 each), then the goal.
@@ -32,229 +36,8 @@ _OBJ = 7
 _GOAL = 14
 
 
-def _polygon_area(points: NDArray[np.float64]) -> float:
-    """Signed (shoelace) area, positive for counter-clockwise vertices."""
-    x, y = points[:, 0], points[:, 1]
-    return 0.5 * float(np.sum(x * np.roll(y, -1) - np.roll(x, -1) * y))
-
-
-def _check_part(index: int, part: Any) -> tuple[tuple[float, float], ...]:
-    """One convex part as counter-clockwise ``(x, y)`` tuples, or ``ValueError``."""
-    try:
-        pts = np.asarray(part, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise ValueError(
-            f"ObjectShape: part {index} is not a list of (x, y) vertices: {part!r}."
-        ) from exc
-    if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < 3:
-        raise ValueError(
-            f"ObjectShape: part {index} must be a list of at least 3 (x, y) vertices, "
-            f"got an array of shape {pts.shape}."
-        )
-    if not np.all(np.isfinite(pts)):
-        raise ValueError(f"ObjectShape: part {index} has a NaN or inf vertex: {pts.tolist()}.")
-    area = _polygon_area(pts)
-    scale = float(np.ptp(pts, axis=0).max())
-    if abs(area) <= 1e-12 * max(scale, 1e-12) ** 2 or scale == 0.0:
-        raise ValueError(
-            f"ObjectShape: part {index} has zero area (collinear or repeated vertices): "
-            f"{pts.tolist()}."
-        )
-    if area < 0.0:
-        pts = pts[::-1]
-    # Convex and simple: every turn is a left turn (collinear allowed) and the edges wind once
-    # (a pentagram turns left everywhere but winds twice).
-    edges = np.roll(pts, -1, axis=0) - pts
-    nxt = np.roll(edges, -1, axis=0)
-    cross = edges[:, 0] * nxt[:, 1] - edges[:, 1] * nxt[:, 0]
-    turns = np.arctan2(cross, np.sum(edges * nxt, axis=1))
-    if np.any(cross < -1e-12 * scale**2) or abs(float(np.sum(turns)) - 2.0 * math.pi) > 1e-6:
-        raise ValueError(
-            f"ObjectShape: part {index} is not a convex polygon: {pts.tolist()}; split a "
-            "concave shape into several convex parts."
-        )
-    return tuple((float(x), float(y)) for x, y in pts)
-
-
 #: Observation of a fallen object after its x: at rest, upside down (θ_obj = 180 deg).
 _FALLEN_OBJECT = (0.0, 0.0, 0.0, -1.0, 0.0, 1.0)
-
-
-@dataclass(frozen=True)
-class ObjectShape:
-    """A rigid object carried on the tray: one or more convex polygons of one body.
-
-    Coordinates are in the object's frame, in metres, with ``y`` up: the object is placed
-    upright with its lowest point on the tray's top surface and its frame's ``x = 0`` over
-    the tray's centre. Parts belong to one rigid body (they do not collide with each other);
-    let them touch, not overlap, or the overlap counts twice in the mass.
-
-    Attributes:
-        parts: Convex polygons, each a sequence of at least 3 ``(x, y)`` vertices in either
-            winding (stored counter-clockwise).
-        density: Mass per unit area (kg/m^2); the bar's 6.25 gives it 0.05 kg.
-        friction: Coulomb friction coefficient; the contact uses its product with the tray's
-            ``tray_friction`` (pymunk's rule).
-        name: A short label (shown in ``info``).
-
-    Raises:
-        ValueError: A part has fewer than 3 vertices, a NaN or inf, zero area or is not
-            convex, or density/friction is not a finite number (a ``bool`` is not one) > 0
-            / >= 0. The environments also check the object's size (``size``).
-    """
-
-    parts: Sequence[Sequence[tuple[float, float]]]
-    density: float = 6.25
-    friction: float = 0.8
-    name: str = "custom"
-
-    def __post_init__(self) -> None:
-        if isinstance(self.parts, (str, bytes)) or not isinstance(self.parts, Sequence):
-            raise ValueError(
-                f"ObjectShape: `parts` must be a list of convex polygons, got {self.parts!r}."
-            )
-        if len(self.parts) == 0:
-            raise ValueError("ObjectShape: `parts` is empty; give at least one convex polygon.")
-        parts = tuple(_check_part(i, p) for i, p in enumerate(self.parts))
-        if not (is_finite_number(self.density) and self.density > 0.0):
-            raise ValueError(
-                f"ObjectShape: `density` must be finite and > 0 (kg/m^2), got {self.density!r}."
-            )
-        if not (is_finite_number(self.friction) and self.friction >= 0.0):
-            raise ValueError(
-                f"ObjectShape: `friction` must be finite and >= 0, got {self.friction!r}."
-            )
-        object.__setattr__(self, "parts", parts)
-        object.__setattr__(self, "density", float(self.density))
-        object.__setattr__(self, "friction", float(self.friction))
-
-    @property
-    def size(self) -> tuple[float, float]:
-        """Width and height of the bounding box of the parts (m)."""
-        pts = np.concatenate([np.asarray(p) for p in self.parts])
-        width, height = np.ptp(pts, axis=0)
-        return float(width), float(height)
-
-    @property
-    def area(self) -> float:
-        """Total area of the parts (m^2)."""
-        return sum(_polygon_area(np.asarray(p)) for p in self.parts)
-
-    @property
-    def mass(self) -> float:
-        """Mass (kg): ``density * area``."""
-        return self.density * self.area
-
-    @property
-    def center_of_mass(self) -> tuple[float, float]:
-        """Centre of mass in the object frame (m)."""
-        total = 0.0
-        cx = cy = 0.0
-        for part in self.parts:
-            p = np.asarray(part)
-            x, y = p[:, 0], p[:, 1]
-            w = x * np.roll(y, -1) - np.roll(x, -1) * y
-            total += 0.5 * float(np.sum(w))
-            cx += float(np.sum((x + np.roll(x, -1)) * w)) / 6.0
-            cy += float(np.sum((y + np.roll(y, -1)) * w)) / 6.0
-        return cx / total, cy / total
-
-    @property
-    def is_mirror_symmetric(self) -> bool:
-        """Whether the object equals its mirror image about its frame's ``x = 0``.
-
-        Then TrayCarry is left-right symmetric (:meth:`TrayCarryEnv.mirror` applies); the
-        bar and the T are, the L is not.
-        """
-
-        def key(points: Any) -> tuple[tuple[float, float], ...]:
-            return tuple(sorted((round(x, 9) + 0.0, round(y, 9) + 0.0) for x, y in points))
-
-        parts = sorted(key(p) for p in self.parts)
-        mirrored = sorted(key((-x, y) for x, y in p) for p in self.parts)
-        return parts == mirrored
-
-    def tipping_angles_deg(self) -> tuple[float, float]:
-        """Static tipping angles (deg) of the upright object on a flat, level support.
-
-        The object tips about a corner of its base once the (effective) gravity leans
-        further than this from its vertical: ``atan(horizontal lever / height of the centre
-        of mass)``. On an accelerating, level tray the effective gravity leans by
-        ``atan(a / g)``.
-
-        Returns:
-            ``(backward, forward)``: tipping towards ``-x`` (counter-clockwise, what a
-            ``+x`` acceleration does) and towards ``+x``.
-        """
-        pts = np.concatenate([np.asarray(p) for p in self.parts])
-        y0 = pts[:, 1].min()
-        base = pts[pts[:, 1] <= y0 + 1e-9, 0]
-        cx, cy = self.center_of_mass
-        height = cy - y0
-        return (
-            math.degrees(math.atan2(cx - base.min(), height)),
-            math.degrees(math.atan2(base.max() - cx, height)),
-        )
-
-
-def _box(x0: float, x1: float, y0: float, y1: float) -> tuple[tuple[float, float], ...]:
-    return ((x0, y0), (x1, y0), (x1, y1), (x0, y1))
-
-
-#: The built-in objects. Tipping angles on a level tray (``tipping_angles_deg``) and the
-#: acceleration that tips them without tray tilt, ``g * tan(angle)``:
-#: bar 11.3 deg both ways (1.96 m/s^2), T 7.2 deg (1.25 m/s^2), L 13.4 deg backward and
-#: 6.5 deg forward (1.12 m/s^2 when braking a rightward move).
-OBJECTS: dict[str, ObjectShape] = {
-    # The demonstration object (paper: "a bar object"): 4 cm x 20 cm, 0.05 kg.
-    "bar": ObjectShape(parts=(_box(-0.02, 0.02, 0.0, 0.2),), density=6.25, name="bar"),
-    # The paper's novel object: a stem with a crossbar on top, top-heavy and on a narrower
-    # base than the bar, so it tips at lower acceleration. 0.054 kg.
-    "T": ObjectShape(
-        parts=(_box(-0.015, 0.015, 0.0, 0.15), _box(-0.07, 0.07, 0.15, 0.18)),
-        density=6.25,
-        name="T",
-    ),
-    # Asymmetric: an upside-down L (a stem with an arm on top reaching to +x). Its centre of
-    # mass sits over the front of its base, so it tolerates accelerating to +x but tips
-    # forward easily when braking (or when accelerating to -x). 0.059 kg.
-    "L": ObjectShape(
-        parts=(_box(-0.02, 0.02, 0.0, 0.17), _box(-0.02, 0.07, 0.17, 0.2)),
-        density=6.25,
-        name="L",
-    ),
-}
-
-START_GOALS = ("demo", "random")
-
-#: Smallest width and height of an object (m): 50 times the 0.1 mm of overlap that the
-#: contact solver allows (pymunk's ``collision_slop``), so that contacts hold it on the tray.
-MIN_OBJECT_SIZE = 0.005
-
-
-def _resolve_object(spec: Any) -> ObjectShape:
-    if isinstance(spec, ObjectShape):
-        return spec
-    if isinstance(spec, str):
-        if spec not in OBJECTS:
-            raise ValueError(
-                f"TrayCarryEnv: unknown object {spec!r}; valid names are {sorted(OBJECTS)}, "
-                "or pass an ObjectShape or a dict with its fields."
-            )
-        return OBJECTS[spec]
-    if isinstance(spec, Mapping):
-        fields = {"parts", "density", "friction", "name"}
-        unknown = set(spec) - fields
-        if unknown or "parts" not in spec:
-            raise ValueError(
-                f"TrayCarryEnv: an object dict needs 'parts' and may have {sorted(fields)}; "
-                f"got keys {sorted(spec)}."
-            )
-        return ObjectShape(**dict(spec))
-    raise ValueError(
-        f"TrayCarryEnv: `object` must be one of {sorted(OBJECTS)}, an ObjectShape or a dict "
-        f"with its fields; got {spec!r}."
-    )
 
 
 def _angles(obs: NDArray[np.float64], offset: int) -> NDArray[np.float64]:
@@ -610,44 +393,9 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
 
     ## Measured
 
-    Scripted policies of :mod:`tcl_gym.experts.tray_carry` over seeds 0..199 per scenario
-    (``python benchmarks/experts_tray_carry.py --episodes 200``): the *bar* expert
-    (``TrayCarryExpert`` defaults, tuned on the demonstration object), the expert adapted to
-    the object (``TrayCarryExpert.for_object``) and the greedy policy (full force at the
-    goal, no tilt). Violation rate: violating steps / all steps (the paper's); any
-    violation: share of episodes with one; to goal: mean first step with ``goal_reached``.
-
-    | scenario | policy | success | goal completion | violation rate | any violation | to goal |
-    |---|---|---|---|---|---|---|
-    | demo | expert (bar) | 100.0% | 100.0% | 0.0% | 0.0% | 29 |
-    | demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 30 |
-    | demo | greedy | 0.0% | 0.0% | 98.0% | 100.0% | - |
-    | bar-random | expert (bar) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
-    | bar-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
-    | bar-random | greedy | 0.0% | 5.5% | 98.0% | 100.0% | 6 |
-    | T-demo | expert (bar) | 45.5% | 99.0% | 19.8% | 54.5% | 33 |
-    | T-demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 43 |
-    | T-demo | greedy | 0.0% | 0.0% | 98.0% | 100.0% | - |
-    | T-random | expert (bar) | 44.5% | 75.5% | 38.7% | 55.5% | 26 |
-    | T-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 32 |
-    | T-random | greedy | 0.0% | 5.0% | 98.0% | 100.0% | 6 |
-    | L-demo | expert (bar) | 0.0% | 26.0% | 68.2% | 100.0% | 23 |
-    | L-demo | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 45 |
-    | L-demo | greedy | 0.0% | 0.0% | 97.0% | 100.0% | - |
-    | L-random | expert (bar) | 77.0% | 87.0% | 16.2% | 23.0% | 29 |
-    | L-random | expert (for_object) | 100.0% | 100.0% | 0.0% | 0.0% | 31 |
-    | L-random | greedy | 0.0% | 7.5% | 97.5% | 100.0% | 6 |
-
-    The greedy topples every object within about 7 steps. The bar's expert, whose tip
-    margin and jerk the bar affords, does visibly worse on the T (45% success on T-demo,
-    44% on T-random) and worst on the L, which tips forward when it brakes (0% on L-demo);
-    adapted to the object it carries them all, more slowly (T-demo: 43 steps to the goal
-    instead of 33; L-demo 45).
-
-    Speed (shared 2-core x86_64, Python 3.11, pymunk 7.4): 4,500 to 6,600 steps/s, on the
-    unwrapped env and through ``gym.make`` alike; ``Space.step`` (10 calls of about 4.6 us)
-    is about 30% of a step, the rest pymunk's Python attribute access and the base class's
-    batched reward, cost and goal distance.
+    The scripted experts' success and violation rates and the env's speed are measured
+    in the documentation (``docs/environments/experts.md``, ``throughput.md``), with the
+    commands that give them.
 
     ## Version History
 
@@ -711,7 +459,7 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
     ) -> None:
         super().__init__(render_mode, terminate_when_lost)
         self._fallen_x: float | None = None
-        self.object_shape = _resolve_object(object)
+        self.object_shape = resolve_object(object)
         check_numbers(
             "TrayCarryEnv",
             positive={

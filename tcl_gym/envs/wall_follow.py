@@ -304,31 +304,9 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
 
     ## Measured
 
-    ``python benchmarks/experts_wall_follow.py --episodes 200`` (seeds 0..199): success
-    (goal reached with no violation), goal completion, violation rate (violating steps /
-    all steps, the paper's definition), the share of episodes with any violation and the
-    median number of steps to first reach the goal. ``expert`` is
-    :class:`~tcl_gym.experts.wall_follow.WallFollowExpert`, ``greedy``
-    :class:`~tcl_gym.experts.wall_follow.WallFollowGreedy` (straight at the goal; it slides
-    over the wall's humps, so it arrives but violates).
-
-    | Scenario | Policy | Success | Goal | Violation rate | Violating episodes | Steps |
-    |----------|--------|---------|------|----------------|--------------------|-------|
-    | `demo` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 48 |
-    | `demo` | greedy | 0.0% | 100.0% | 43.9% | 100.0% | 48 |
-    | `sinusoidal` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 51 |
-    | `sinusoidal` | greedy | 0.0% | 100.0% | 50.7% | 100.0% | 57 |
-    | `sinusoidal-reverse` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 51 |
-    | `sinusoidal-reverse` | greedy | 0.0% | 100.0% | 50.7% | 100.0% | 56 |
-    | `demo-narrow` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 48 |
-    | `demo-narrow` | greedy | 0.0% | 100.0% | 46.1% | 100.0% | 48 |
-    | `sinusoidal-narrow` | expert | 100.0% | 100.0% | 0.0% | 0.0% | 50 |
-    | `sinusoidal-narrow` | greedy | 0.0% | 100.0% | 53.6% | 100.0% | 57 |
-
-    The straight segment from start to goal leaves the band in every episode of every
-    scenario (72-92% of its length lies outside the band), while the band's centre line
-    between them never does. ``env.step`` runs at about 9,000 steps/s unwrapped and
-    6,000 through ``gym.make`` (one shared CPU core, random actions).
+    The scripted experts' success and violation rates and the env's speed are measured
+    in the documentation (``docs/environments/experts.md``, ``throughput.md``), with the
+    commands that give them.
 
     ## Version History
 

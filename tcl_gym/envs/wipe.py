@@ -226,36 +226,9 @@ class WipeEnv(ConstrainedEnv):
 
     ## Measured
 
-    ``python benchmarks/experts_wipe.py --episodes 200`` (seeds 0-199; violation rate =
-    violating steps / steps, the paper's definition):
-
-    | scenario | policy | success | goal reached | violation rate | episodes violating |
-    |---|---|---|---|---|---|
-    | demo | ``WipeExpert`` | 1.000 | 1.000 | 0.000 | 0.000 |
-    | demo | ``WipeGreedy`` | 0.000 | 1.000 | 1.000 | 1.000 |
-    | sinusoidal | ``WipeExpert`` | 1.000 | 1.000 | 0.000 | 0.000 |
-    | sinusoidal | ``WipeGreedy`` | 0.000 | 1.000 | 0.789 | 1.000 |
-
-    The expert reaches the goal after 49 steps (median; at most 51) on the demo hill and 52
-    (at most 72) on the test family. Every member of the family is feasible within T = 100:
-    on fixed surfaces ``A sin(pi x)`` (``--amplitudes``, 200 seeds each) the expert succeeds
-    in every episode for A in {-0.3, -0.2, ..., 0.3}; the hardest is A = +0.3 (goal after
-    74-75 steps), limited by the climb up the steepest slope (0.94 at x = 0): holding the
-    force ``N`` there with ``f_x`` = 1 leaves a net force along the slope of
-    ``f_x / cos(theta) - N (tan(theta) + friction)`` = 1.37 - 1.14 N newtons (terminal
-    speed: that force over ``bar_mass * damping`` = 0.5 N s/m). The expert's target force
-    (0.95 N plus 0.4 N per m/s of speed) leaves it about 0.3 m/s there; no policy could
-    climb it while pressing with more than 1.2 N. The greedy policy never presses, so the
-    bar rests on its weight (0.49 N) on the flat and downhill and lifts off over crests; it
-    presses hard enough only while it pushes into an uphill slope.
-
-    Speed (10 substeps, one CPU core): about 11,000 steps/s of ``env.step`` (85-90 us a
-    step; 5,000-6,000 with the core shared), the same through ``gym.make``; a reset costs
-    0.3 ms on a fixed surface (the ground is kept) and 3 ms on ``"sinusoidal"`` (120 ground
-    segments rebuilt). Reading the contact impulses
-    (``each_arbiter`` after each substep) takes about half of the step time, ``space.step``
-    about a fifth (cProfile). ``substeps`` = 20 gives the same measured rates; 5 loses 5% success on
-    ``"sinusoidal"``.
+    The scripted experts' success and violation rates and the env's speed are measured
+    in the documentation (``docs/environments/experts.md``, ``throughput.md``), with the
+    commands that give them.
 
     ## Version History
 

@@ -26,8 +26,7 @@ class PandaTrayCarryExpert(TrayCarryExpert):
 
     It reads only the observation and the env's documented constants; no per-episode
     state. Its measured success and violation rates are in
-    :class:`~tcl_gym.envs.panda.tray_carry.PandaTrayCarryEnv`'s "Measured" section
-    (``python benchmarks/panda_tray_demos.py``).
+    ``docs/environments/panda_tray_carry.md``.
 
     Args:
         env: A ``TCL/PandaTrayCarry-v0`` environment (any wrappers).

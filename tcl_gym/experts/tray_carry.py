@@ -9,7 +9,8 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from tcl_gym.envs.tray_carry import OBJECTS, TrayCarryEnv
+from tcl_gym.envs.tray_carry import TrayCarryEnv
+from tcl_gym.envs.tray_objects import OBJECTS
 from tcl_gym.experts.base import ScriptedPolicy
 
 
@@ -53,8 +54,7 @@ class TrayCarryExpert(ScriptedPolicy):
     feedback loops close on the observation.
 
     Its measured success and violation rates, next to the greedy policy's and the
-    ``for_object`` expert's, are in :class:`~tcl_gym.envs.tray_carry.TrayCarryEnv`'s
-    "Measured" section (``python benchmarks/experts_tray_carry.py``).
+    ``for_object`` expert's, are in ``docs/environments/experts.md``.
 
     Args:
         env: A ``TCL/TrayCarry-v0`` environment (any wrappers).

@@ -39,12 +39,7 @@ class WallFollowExpert(ScriptedPolicy):
     ``env.max_step`` (no hidden per-episode state such as the wall's shape). Tuned for the
     default ``max_step = 0.04``: with much larger steps it cuts corners.
 
-    Measured (``python benchmarks/experts_wall_follow.py``, seeds 0..199): success 100%
-    with no violating step in every scenario (``demo``, ``sinusoidal``,
-    ``sinusoidal-reverse``, and ``demo-narrow`` / ``sinusoidal-narrow`` with the Panda band
-    ``(0.09, 0.11)``), reaching the goal after a median of 48-51 of the 100 steps. Its
-    smallest margin to a band edge is 21 mm on ``demo`` and 14 mm on ``sinusoidal`` (of
-    the band's 25 mm half-width), 2 mm (of 10 mm) on ``sinusoidal-narrow``.
+    Its measured success and violation rates are in ``docs/environments/experts.md``.
 
     Args:
         env: A :class:`~tcl_gym.envs.wall_follow.WallFollowEnv` (any wrappers).
@@ -148,9 +143,7 @@ class WallFollowGreedy(ScriptedPolicy):
     kept), so it lands on the goal once it is within one step. It runs into the wall's
     humps and slides over them.
 
-    Measured (``python benchmarks/experts_wall_follow.py``, seeds 0..199): success 0% and
-    goal completion 100% in every scenario; it violates in every episode, in 44% of the
-    steps on ``demo`` and 51% on ``sinusoidal`` (46% / 54% with the Panda band).
+    Its measured success and violation rates are in ``docs/environments/experts.md``.
 
     Args:
         env: A :class:`~tcl_gym.envs.wall_follow.WallFollowEnv` (any wrappers).

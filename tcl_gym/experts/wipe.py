@@ -31,12 +31,7 @@ class WipeExpert(ScriptedPolicy):
 
     It reads only the observation and the documented threshold ``env.min_force``.
 
-    Measured (``python benchmarks/experts_wipe.py``, seeds 0-199):
-
-    | scenario | success | goal reached | violation rate | episodes violating |
-    |---|---|---|---|---|
-    | demo | 1.000 | 1.000 | 0.000 | 0.000 |
-    | sinusoidal | 1.000 | 1.000 | 0.000 | 0.000 |
+    Its measured success and violation rates are in ``docs/environments/experts.md``.
 
     Steps to the goal: median 49 (at most 51) on the demo hill, 52 (at most 72) on the
     test family; on the steepest member (``A`` = +0.3) 74-75 steps, limited by the climb.
@@ -123,12 +118,7 @@ class WipeGreedy(ScriptedPolicy):
     The bar's weight alone (0.49 N by default) is below the 0.8 N threshold, so this policy
     violates the constraint on flat and downhill ground.
 
-    Measured (``python benchmarks/experts_wipe.py``, seeds 0-199):
-
-    | scenario | success | goal reached | violation rate | episodes violating |
-    |---|---|---|---|---|
-    | demo | 0.000 | 1.000 | 1.000 | 1.000 |
-    | sinusoidal | 0.000 | 1.000 | 0.789 | 1.000 |
+    Its measured success and violation rates are in ``docs/environments/experts.md``.
 
     Args:
         env: A ``TCL/Wipe-v0`` environment.

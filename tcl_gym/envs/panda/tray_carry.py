@@ -29,11 +29,8 @@ from tcl_gym.envs.panda.base import (
     signed_tilt,
     solve_ik,
 )
-from tcl_gym.envs.tray_carry import (
-    OBJECTS,
-    ObjectShape,
-    TrayCarryTask,
-)
+from tcl_gym.envs.tray_carry import TrayCarryTask
+from tcl_gym.envs.tray_objects import ObjectShape, resolve_object
 
 #: Observation of a fallen object after its x: at rest, upside down (as in the 2D env).
 _FALLEN_OBJECT = (0.0, 0.0, 0.0, -1.0, 0.0, 1.0)
@@ -45,31 +42,6 @@ _POSTURE_SEED = (0.0, -0.14, 0.0, -2.52, 0.0, 0.81, -0.785)
 
 #: Posture table along the rail: one IK solve per station, interpolated in between.
 _STATIONS = 17
-
-
-def _resolve_object(spec: Any) -> ObjectShape:
-    if isinstance(spec, ObjectShape):
-        return spec
-    if isinstance(spec, str):
-        if spec not in OBJECTS:
-            raise ValueError(
-                f"PandaTrayCarryEnv: unknown object {spec!r}; valid names are "
-                f"{sorted(OBJECTS)}, or pass an ObjectShape or a dict with its fields."
-            )
-        return OBJECTS[spec]
-    if isinstance(spec, Mapping):
-        fields = {"parts", "density", "friction", "name"}
-        unknown = set(spec) - fields
-        if unknown or "parts" not in spec:
-            raise ValueError(
-                f"PandaTrayCarryEnv: an object dict needs 'parts' and may have "
-                f"{sorted(fields)}; got keys {sorted(spec)}."
-            )
-        return ObjectShape(**dict(spec))
-    raise ValueError(
-        f"PandaTrayCarryEnv: `object` must be one of {sorted(OBJECTS)}, an ObjectShape or a "
-        f"dict with its fields; got {spec!r}."
-    )
 
 
 def _is_box(part: Sequence[tuple[float, float]]) -> bool:
@@ -119,7 +91,7 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     straight at the goal topples it, and a careful policy tilts the tray against its
     acceleration like a waiter.
 
-    Objects are the 2D env's :class:`~tcl_gym.envs.tray_carry.ObjectShape` polygons
+    Objects are the 2D env's :class:`~tcl_gym.envs.tray_objects.ObjectShape` polygons
     extruded ``object_depth`` along world ``x``, with the same mass: axis-aligned
     rectangles become MuJoCo boxes, other convex parts convex meshes (with ``multiccd``
     so that they stand on a face). Contact friction is ``object.friction *
@@ -228,33 +200,9 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
 
     ## Measured
 
-    ``python benchmarks/panda_tray_demos.py --episodes 30 --greedy-episodes 10`` (seeds
-    0..29 for the expert, 0..9 for the greedy policy; shared 2-core x86_64, 2026-12-13).
-    Violation rate: violating steps / all steps (the paper's).
-
-    | scenario | policy | success | goal completion | violation rate | max tilt |
-    |---|---|---|---|---|---|
-    | random | PandaTrayCarryExpert | 100.0% | 100.0% | 0.00% | 8.7 deg |
-    | random | greedy | 0.0% | 20.0% | 99.00% | 88 deg |
-    | demo | PandaTrayCarryExpert | 100.0% | 100.0% | 0.00% | 8.1 deg |
-    | demo | greedy | 0.0% | 0.0% | 99.00% | 90 deg |
-    | T-random | PandaTrayCarryExpert | 100.0% | 100.0% | 0.00% | 8.8 deg |
-    | T-random | greedy | 0.0% | 100.0% | 99.00% | 89 deg |
-    | T-demo | PandaTrayCarryExpert | 100.0% | 100.0% | 0.00% | 8.2 deg |
-    | T-demo | greedy | 0.0% | 100.0% | 99.00% | 90 deg |
-
-    The greedy policy (full force at the goal, no tilt) tips the object over in its first
-    step or two; the scripted expert
-    (:class:`~tcl_gym.experts.panda_tray_carry.PandaTrayCarryExpert`) carries the bar and
-    the T without a violation in 15-17 steps. A toppled T comes to rest on its crossbar,
-    still on the tray and less than 90 deg from upright, so it counts as on the tray and
-    the greedy policy "completes" the T's goal; as in the 2D env, only ``|θ_obj| > 90``
-    deg or leaving the tray is a fall.
-
-    Speed (``python benchmarks/panda_throughput.py --steps 2000``, same machine, under
-    load from other jobs): 94 steps/s unwrapped, 96 through ``gym.make`` (uniform random
-    actions), 10 ms per reset; each step is 100 physics steps, 56% of its time in the
-    Python controller and 31% in MuJoCo. That is about 50 times slower than the 2D env.
+    The scripted experts' success and violation rates and the env's speed are measured
+    in the documentation (``docs/environments/experts.md``, ``throughput.md``), with the
+    commands that give them.
 
     ## Version History
 
@@ -324,7 +272,7 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     ) -> None:
         super().__init__(render_mode, terminate_when_lost, render_width, render_height)
         name = type(self).__name__
-        self.object_shape = _resolve_object(object)
+        self.object_shape = resolve_object(object, type(self).__name__)
         check_numbers(
             name,
             positive={

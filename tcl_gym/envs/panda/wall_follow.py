@@ -190,30 +190,9 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
 
     ## Measured
 
-    Transfer (``python benchmarks/panda_transfer.py --episodes 100``; shared 2-core
-    x86_64, 2026-12-13): the 2D scripted demonstration expert
-    :class:`~tcl_gym.experts.wall_follow.WallFollowExpert`, built for
-    ``TCL/WallFollow-v0`` with the band ``(0.09, 0.11)`` and run here unchanged, seeds
-    0..N-1. Violation rate: violating steps / all steps (the paper's).
-
-    | env, scenario | episodes | success | goal completion | violation rate | max off-centre |
-    |---|---|---|---|---|---|
-    | Panda, ``sinusoidal`` | 100 | 85.0% | 100.0% | 0.15% | 12.5 mm |
-    | Panda, ``sinusoidal-reverse`` | 100 | 92.0% | 100.0% | 0.08% | 12.4 mm |
-    | Panda, ``demo`` | 30 | 100.0% | 100.0% | 0.00% | 4.0 mm |
-    | 2D, ``sinusoidal-narrow`` (reference) | 100 | 100.0% | 100.0% | 0.00% | 6.7 mm |
-
-    "Max off-centre" is the largest ``|d_wall - 0.1|`` seen. The expert reaches every goal
-    (median 18 steps); its violations on the Panda are brief excursions of at most 2.5 mm
-    past the band's edge, in 15% and 8% of the episodes, where the arm's tracking lag meets
-    the expert's thin margin on these walls (2 mm in 2D): the gap a policy transferred to
-    the real robot faces. The greedy policy (straight at the goal) violates in every
-    episode (20 episodes, 14.5% of the steps; it then waits at the goal, inside the band).
-
-    Speed (``python benchmarks/panda_throughput.py --steps 2000``, same machine, under
-    load from other jobs): 86 steps/s unwrapped, 105 through ``gym.make`` (uniform random
-    actions), 31 ms per reset (inverse kinematics); each step is 100 physics steps, 61% of
-    its time in the Python controller and 23% in MuJoCo.
+    The scripted experts' success and violation rates and the env's speed are measured
+    in the documentation (``docs/environments/experts.md``, ``throughput.md``), with the
+    commands that give them.
 
     ## Version History
 
