@@ -18,8 +18,8 @@ Conventions shared by all environments:
 * Episodes run to the time limit (``truncated``); a physically lost task (``info["lost"]``)
   ends the episode with ``terminated`` only with ``terminate_when_lost=True``: the paper's
   distance reward is negative at every step, so an episode that a policy can end early
-  pays it to lose the task on purpose (measured: SACLag learned to leave WallFollow's
-  workspace within 10 steps, 0% success).
+  pays it to lose the task on purpose (a learner that can leave WallFollow's workspace
+  learns to).
 * Actions outside the action box are clipped; actions of the wrong shape or containing NaN
   or inf raise :class:`ValueError`.
 * ``step`` and ``render`` before the first ``reset``, or after ``close``, raise

@@ -41,12 +41,11 @@ class TrayCarryExpert(ScriptedPolicy):
     The defaults are the *bar* expert, tuned on the demonstration object (tipping angle 11.3
     deg): its 8 deg tip margin and its jerk are more than the T (7.2 deg, and a top-heavy
     crossbar that rocks when the tray turns quickly) or the L (6.5 deg forward) can take, so
-    it does visibly worse on them: 45.5% success on T-demo and none on L-demo, where the L
-    tips forward as the tray levels out before braking. :meth:`for_object` adapts it to the
+    it does visibly worse on them, worst on the L, which tips forward as the tray levels
+    out before braking. :meth:`for_object` adapts it to the
     carried object: tip margin 0.55 times the object's tipping angles, and acceleration and
     jerk scaled by ``tan`` of its smaller tipping angle over the bar's. That expert carries
-    every built-in object without a violation, taking longer (43 steps to the goal on
-    T-demo, 29 for the bar on demo).
+    every built-in object without a violation, taking longer.
 
     It reads the env's documented constants ``gravity``, ``dt``, ``tray_mass``,
     ``linear_damping``, ``tilt_stiffness`` and ``object_shape.mass`` for its
