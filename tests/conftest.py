@@ -1,12 +1,8 @@
-"""Shared fixtures: every registered id and every named scenario of each environment, and
-the loader of the ``benchmarks/`` scripts that have tests."""
+"""Shared fixtures: every registered id and every named scenario of each environment."""
 
 from __future__ import annotations
 
-import importlib.util
 import os
-from pathlib import Path
-from types import ModuleType
 from typing import Any
 
 import gymnasium as gym
@@ -19,16 +15,6 @@ os.environ.setdefault("SDL_VIDEODRIVER", "dummy")
 os.environ.setdefault("MUJOCO_GL", "egl")
 # Two cores on CI: one torch thread per test process keeps timings stable.
 torch.set_num_threads(1)
-
-
-def load_benchmark_script(name: str) -> ModuleType:
-    """Import ``benchmarks/<name>.py`` (a folder of scripts, not a package)."""
-    path = Path(__file__).resolve().parents[1] / "benchmarks" / f"{name}.py"
-    spec = importlib.util.spec_from_file_location(name, path)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
 
 
 def env_scenarios() -> list[tuple[str, str, dict[str, Any]]]:

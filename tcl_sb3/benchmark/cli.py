@@ -8,6 +8,7 @@ Examples::
     tcl bench --full --backend ray --out runs/bench/full   # the Ray running here, else a new one
     tcl bench --full --backend ray --ray-address ray://head:10001
     tcl bench --report-only --out runs/bench/small
+    tcl bench --pack --out runs/bench/full     # results/*.json -> results.jsonl.gz
 """
 
 from __future__ import annotations
@@ -94,6 +95,12 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--retry-failed", action="store_true", help="rerun jobs that failed before")
     p.add_argument(
         "--report-only", action="store_true", help="only rewrite the report from OUT/results"
+    )
+    p.add_argument(
+        "--pack",
+        action="store_true",
+        help="pack OUT/results/*.json into OUT/results.jsonl.gz (one result per line) and "
+        "remove the packed files; runs, resumes and reports read a packed folder alike",
     )
     p.add_argument(
         "--registry",
@@ -220,6 +227,8 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
     protocol_name = "full" if args.full else "small"
     out = check_output_folder(args.out or Path("runs") / "bench" / protocol_name)
     try:
+        if args.pack:
+            return _pack(out, report=args.report_only)
         if args.report_only:
             from tcl_sb3.benchmark.report import write_report
 
@@ -305,6 +314,26 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
             f"failed: {', '.join(names)} (tracebacks in {out / 'results'}; --retry-failed reruns)"
         )
         return 1
+    return 0
+
+
+def _pack(out: Path, *, report: bool) -> int:
+    """``--pack`` (then ``--report-only``), under the folder's lock."""
+    from tcl_sb3.benchmark.store import FolderInUse, ResultStore, write_pack
+
+    if not out.is_dir():
+        raise FileNotFoundError(f"No benchmark results in {out}.")
+    try:
+        with ResultStore(out).lock():
+            path = write_pack(out)
+            _echo(f"wrote {path}")
+            if report:
+                from tcl_sb3.benchmark.report import write_report
+
+                paths = write_report(out)
+                _echo(f"wrote {paths['report']} and {len(paths) - 1} more files in {out}")
+    except FolderInUse as exc:
+        raise ValueError(f"--out: {exc}") from exc
     return 0
 
 

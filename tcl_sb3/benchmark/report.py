@@ -1,16 +1,22 @@
-"""The benchmark's report, from the raw result files alone.
+"""The benchmark's report, from the raw results alone.
 
-:func:`write_report` reads ``OUT/results/*.json`` and writes, in ``OUT``:
+:func:`write_report` reads a folder's results (``OUT/results/*.json`` and the pack
+``OUT/results.jsonl.gz``, :func:`tcl_sb3.benchmark.store.load_results`) and writes, in
+``OUT``:
 
 * ``report.md``: the paper's tables with mean ± standard deviation over seeds and the
-  number of failed seeds: task success per object x start-goal condition (TrayCarry,
-  paper Fig. eval) with TCL's margin over the next best learned method, goal completion
-  and violation per env (Fig. comparison-violation), the decomposition correlations (Fig.
-  corr), every scenario, the runs and the failures;
+  number of failed seeds: the summary per method and env (task success and violation,
+  TrayCarry's demo-like and random start-goal conditions apart), task success per object x
+  start-goal condition (TrayCarry, paper Fig. eval) with TCL's margin over the next best
+  learned method, goal completion and violation per env (Fig. comparison-violation), the
+  decomposition correlations (Fig. corr), how the failed episodes failed (timeouts or
+  violations), every scenario, the runs and the failures;
 * ``results.csv`` (one row per job and scenario) and ``correlations.csv`` (one per job);
-* ``figures/task_success.png``, ``figures/goal_violation.png``,
-  ``figures/correlations.png`` and ``figures/trajectories.png`` (paths of each method's
-  policy in a novel scenario, paper Fig. comparison).
+* the figures of :mod:`tcl_sb3.benchmark.figures` in ``figures/``.
+
+Each table is also a function returning its markdown lines (:func:`summary_table`,
+:func:`tray_success_table`, :func:`margin_table`, :func:`goal_violation_table`,
+:func:`correlation_tables`, :func:`failure_table`), for pages that quote them.
 
 Means are over the seeds whose job succeeded; the spread is the sample standard deviation
 (``ddof=1``; shown only with two seeds or more). A seed that failed counts in "failed"
@@ -26,304 +32,164 @@ import math
 import os
 from collections import defaultdict
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
-from tcl_sb3.benchmark.protocol import EXPERT, REFERENCE_METHODS, TRUE_COST
+from tcl_sb3.benchmark.figures import write_figures
+from tcl_sb3.benchmark.protocol import REFERENCE_METHODS
+from tcl_sb3.benchmark.stats import (
+    METHOD_LABELS,
+    METHOD_ORDER,
+    METRICS,
+    FailureCounts,
+    Results,
+    Stat,
+    combine_scenario_pieces,
+    condition_success,
+    failure_counts,
+    failure_split,
+    margin_over_next_best,
+    method_label,
+    order_methods,
+    short_env,
+    tray_cells,
+)
 from tcl_sb3.benchmark.store import load_results
 
 logger = logging.getLogger(__name__)
 
-#: The paper's order of methods (Fig. comparison-violation), then the reference rows.
-METHOD_ORDER = ("gc", "ac", "icl_soft", "fc", "icrl", "tcl", EXPERT, TRUE_COST)
-METHOD_LABELS = {
-    "gc": "GC",
-    "ac": "AC",
-    "icl_soft": "ICL-Soft",
-    "fc": "FC",
-    "icrl": "ICRL",
-    "tcl": "TCL",
-    EXPERT: "Demonstration expert (reference)",
-    TRUE_COST: "SACLag on true cost (reference)",
-}
-#: The novel scenario drawn in the trajectory figure, per env (else the first non-"demo").
-TRAJECTORY_SCENARIOS = {
-    "TCL/TrayCarry-v0": "T-random",
-    "TCL/WallFollow-v0": "sinusoidal",
-    "TCL/Wipe-v0": "sinusoidal",
-}
-#: The metrics of a scenario, as (result key, column name).
-METRICS = (
-    ("task_success_rate", "success"),
-    ("goal_completion_rate", "goal"),
-    ("violation_rate", "violation"),
-    ("episode_violation_rate", "episodes_violating"),
-)
-_COLORS = ("#4c72b0", "#dd8452", "#55a868", "#c44e52", "#8172b3", "#937860", "#da8bc3", "#8c8c8c")
+#: The env whose object x start-goal cells get their own tables.
+TRAY = "TCL/TrayCarry-v0"
 
 
-def _piece_signature(result: Mapping[str, Any]) -> str:
-    """What a scenario piece shares with the others it can be combined with.
-
-    The job is read back through :class:`~tcl_sb3.benchmark.jobs.Job`, so that results
-    written before a field was added (it then has its default) compare equal to newer ones;
-    as in the job's key, where the method's code lives does not count.
-    """
-    from tcl_sb3.benchmark.jobs import Job
-
-    raw = dict(result.get("job") or {})
-    try:
-        job = Job.from_dict(raw).as_dict()
-    except (KeyError, TypeError):
-        job = raw
-    for name in ("scenarios", "entry_point"):
-        job.pop(name, None)
-    return json.dumps([job, result.get("threshold")], sort_keys=True, default=str)
+# ---------------------------------------------------------------------- markdown tables
+def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
+    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
+    lines += ["| " + " | ".join(row) + " |" for row in rows]
+    return lines
 
 
-def combine_scenario_pieces(
-    results: Sequence[Mapping[str, Any]],
-) -> tuple[list[Mapping[str, Any]], list[list[str]]]:
-    """Combine the successful results of one job's scenarios run piece by piece.
+def summary_table(results: Results) -> list[str]:
+    """One row per method: each env's task success, violation rate and seeds.
 
-    Results are combined when they have the same method, env and seed, succeeded, have
-    equal job settings apart from their scenarios, learned the same constraint (equal
-    threshold, so the correlations of any piece are those of the constraint) and evaluate
-    pairwise disjoint scenarios. The combined result has the union of the scenarios (in the
-    env's order where it is known), the correlations of the first piece, the summed
-    wall-clock and the latest finish time; ``scenario_keys`` maps each scenario to the key
-    of the result it comes from. Everything else is returned unchanged.
+    Each env's value is the mean over its test scenarios per seed, then over the seeds;
+    TrayCarry also has its demo-like and random start-goal conditions apart, each the mean
+    over the objects (:func:`~tcl_sb3.benchmark.stats.condition_success`).
 
     Args:
-        results: Result dicts.
+        results: The results.
 
     Returns:
-        The results with the pieces combined, and the names of each combined group.
+        The markdown table's lines.
     """
-    groups: dict[tuple[str, str, int, str], list[Mapping[str, Any]]] = defaultdict(list)
-    rest: list[Mapping[str, Any]] = []
-    for r in results:
-        if r.get("status") == "ok" and r.get("scenarios"):
-            ident = (str(r["method"]), str(r["env_id"]), int(r["seed"]), _piece_signature(r))
-            groups[ident].append(r)
-        else:
-            rest.append(r)
-    out: list[Mapping[str, Any]] = []
-    merged_names: list[list[str]] = []
-    for (_, env_id, _, _), pieces in groups.items():
-        names = [set(p["scenarios"]) for p in pieces]
-        disjoint = sum(len(n) for n in names) == len(set().union(*names))
-        if len(pieces) == 1 or not disjoint:
-            out.extend(pieces)
-            continue
-        pieces = sorted(pieces, key=lambda p: str(p.get("finished_at") or ""))
-        scenarios: dict[str, Any] = {}
-        scenario_keys: dict[str, str] = {}
-        for p in pieces:
-            for name, s in p["scenarios"].items():
-                scenarios[name] = s
-                scenario_keys[name] = str(p["key"])
-        order = _env_scenario_order(env_id)
-        ordered = sorted(scenarios, key=lambda n: order.index(n) if n in order else len(order))
-        first, last = pieces[0], pieces[-1]
-        job = dict(first.get("job") or {})
-        job["scenarios"] = ordered
-        clocks = [p.get("wall_clock_s") for p in pieces]
-        wall_clock = None if None in clocks else float(sum(float(c or 0.0) for c in clocks))
-        merged = {
-            **first,
-            "key": "+".join(str(p["key"]) for p in pieces),
-            "name": "+".join(str(p["name"]) for p in pieces),
-            "job": job,
-            "scenarios": {n: scenarios[n] for n in ordered},
-            "scenario_keys": {n: scenario_keys[n] for n in ordered},
-            "wall_clock_s": wall_clock,
-            "finished_at": last.get("finished_at"),
-        }
-        out.append(merged)
-        merged_names.append([str(p["name"]) + f" ({', '.join(p['scenarios'])})" for p in pieces])
-    return [*out, *rest], merged_names
+    header = ["Method"]
+    for env_id in results.envs:
+        env = short_env(env_id)
+        if env_id == TRAY:
+            header += [f"{env} demo-like success", f"{env} random success"]
+        header += [f"{env} success", f"{env} violation", "seeds"]
+    rows = []
+    for m in results.methods:
+        row = [method_label(m)]
+        for env_id in results.envs:
+            if env_id == TRAY:
+                row += [condition_success(results, m, c, TRAY).text() for c in ("demo", "random")]
+            row += [
+                results.env_stat(m, env_id, "task_success_rate").text(),
+                results.env_stat(m, env_id, "violation_rate").text(digits=2),
+                str(len(results.select(m, env_id))),
+            ]
+        rows.append(row)
+    return _table(header, rows)
 
 
-def _env_scenario_order(env_id: str) -> list[str]:
-    from tcl_sb3.benchmark.jobs import env_scenarios
-
-    try:
-        return list(env_scenarios(env_id))
-    except ValueError:
-        return []
-
-
-@dataclass(frozen=True)
-class Stat:
-    """Mean and sample standard deviation over seeds.
-
-    Attributes:
-        mean: Mean (NaN with no values).
-        std: Sample standard deviation (NaN with fewer than two values).
-        n: Number of values.
-    """
-
-    mean: float
-    std: float
-    n: int
-
-    @classmethod
-    def of(cls, values: Iterable[float | None]) -> Stat:
-        """The statistics of the finite values among ``values``."""
-        v = np.array([x for x in values if x is not None and math.isfinite(x)], dtype=float)
-        if len(v) == 0:
-            return cls(math.nan, math.nan, 0)
-        return cls(float(v.mean()), float(v.std(ddof=1)) if len(v) > 1 else math.nan, len(v))
-
-    def text(self, percent: bool = True, digits: int | None = None) -> str:
-        """``"mean ± std"`` (``"-"`` with no values)."""
-        if self.n == 0:
-            return "-"
-        scale = 100.0 if percent else 1.0
-        d = (1 if percent else 3) if digits is None else digits
-        if math.isnan(self.std):
-            return f"{self.mean * scale:.{d}f}"
-        return f"{self.mean * scale:.{d}f} ± {self.std * scale:.{d}f}"
-
-
-def method_label(method: str) -> str:
-    """The display name of a method."""
-    return METHOD_LABELS.get(method, method)
-
-
-def order_methods(methods: Iterable[str]) -> list[str]:
-    """Methods in the paper's order, unknown learned ones before the references."""
-    names = set(methods)
-    known = [m for m in METHOD_ORDER if m in names and m not in REFERENCE_METHODS]
-    others = sorted(m for m in names if m not in METHOD_ORDER)
-    refs = [m for m in REFERENCE_METHODS if m in names]
-    return [*known, *others, *refs]
-
-
-def short_env(env_id: str) -> str:
-    """``"TCL/WallFollow-v0"`` -> ``"WallFollow"``."""
-    return env_id.split("/")[-1].rsplit("-v", 1)[0]
-
-
-class Results:
-    """The results of a folder, deduplicated and indexed for the tables.
-
-    Successful results of the same (method, env, seed) that differ only in their test
-    scenarios (``tcl bench --scenarios`` run piece by piece into one folder) and learned the
-    same constraint (the same threshold) are combined into one result over the union of
-    their scenarios (see :func:`combine_scenario_pieces`). When several results remain for
-    the same (method, env, seed) (e.g. runs with different budgets in one folder), the most
-    recently finished one is used and a warning is kept.
+def tray_success_table(results: Results) -> list[str]:
+    """TrayCarry's task success per object x start-goal cell, one row per method.
 
     Args:
-        results: Result dicts (:func:`tcl_sb3.benchmark.store.load_results`).
-        plan: The latest run's ``plan.json`` (its jobs without a result are named in a
-            warning).
+        results: The results (with TrayCarry runs).
+
+    Returns:
+        The markdown table's lines.
     """
-
-    def __init__(
-        self, results: Sequence[Mapping[str, Any]], plan: Mapping[str, Any] | None = None
-    ) -> None:
-        self.warnings: list[str] = []
-        combined, self.combined_from = combine_scenario_pieces(results)
-        latest: dict[tuple[str, str, int], Mapping[str, Any]] = {}
-        duplicated: list[str] = []
-        for result in combined:
-            ident = (str(result["method"]), str(result["env_id"]), int(result["seed"]))
-            if ident in latest:
-                duplicated.append(str(result["name"]))
-                if str(result.get("finished_at") or "") < str(
-                    latest[ident].get("finished_at") or ""
-                ):
-                    continue
-            latest[ident] = result
-        if duplicated:
-            self.warnings.append(
-                f"{len(duplicated)} runs have several results (of different budgets or "
-                f"settings); the latest of each is used: {', '.join(sorted(set(duplicated)))}. "
-                "Give each protocol its own --out folder."
-            )
-        self.all = list(latest.values())
-        self.ok = [r for r in self.all if r.get("status") == "ok"]
-        self.failed = [r for r in self.all if r.get("status") != "ok"]
-        self.methods = order_methods(r["method"] for r in self.all)
-        self.envs = _ordered_envs(r["env_id"] for r in self.all)
-        budgets: dict[str, set[tuple[Any, ...]]] = defaultdict(set)
-        for r in self.all:
-            job = r.get("job", {})
-            if r.get("kind") == "learned":
-                budgets[r["env_id"]].add(
-                    (job.get("learn_timesteps"), job.get("transfer_timesteps"), job.get("episodes"))
-                )
-        if plan:  # the latest run's plan: jobs interrupted or not run yet
-            have = {r.get("key") for r in results}
-            missing = [
-                j.get("name", j.get("key"))
-                for j in plan.get("jobs", [])
-                if j.get("key") not in have
+    cells = tray_cells(results, TRAY)
+    header = ["Method", *(f"{obj} / {cond}" for _, obj, cond in cells), "seeds", "failed"]
+    rows = []
+    for m in results.methods:
+        stats = [results.scenario_stat(m, TRAY, name, "task_success_rate") for name, _, _ in cells]
+        rows.append(
+            [
+                method_label(m),
+                *(s.text() for s in stats),
+                str(len(results.select(m, TRAY))),
+                str(results.n_failed(m, TRAY)),
             ]
-            if missing:
-                self.warnings.append(
-                    f"{len(missing)} of the {len(plan.get('jobs', []))} jobs of the latest run "
-                    f"have no result yet (interrupted?): {', '.join(map(str, missing))}. Rerun "
-                    "the same command to finish them."
-                )
-        for env_id, values in budgets.items():
-            if len(values) > 1:
-                self.warnings.append(
-                    f"{env_id}: results of different budgets (learn, transfer, episodes) are "
-                    f"mixed: {sorted(values, key=str)}."
-                )
-
-    def select(self, method: str, env_id: str) -> list[Mapping[str, Any]]:
-        """Successful results of a method in an env, by seed."""
-        return sorted(
-            (r for r in self.ok if r["method"] == method and r["env_id"] == env_id),
-            key=lambda r: int(r["seed"]),
         )
+    return _table(header, rows)
 
-    def n_failed(self, method: str, env_id: str) -> int:
-        """Failed seeds of a method in an env."""
-        return sum(1 for r in self.failed if r["method"] == method and r["env_id"] == env_id)
 
-    def scenarios(self, env_id: str) -> list[str]:
-        """The scenarios evaluated in an env, in protocol order."""
-        out: list[str] = []
-        for r in self.all:
-            if r["env_id"] == env_id:
-                for name in r.get("job", {}).get("scenarios", []):
-                    if name not in out:
-                        out.append(name)
-        return out
+def margin_table(results: Results) -> list[str]:
+    """TCL's margin over the next best learned method per TrayCarry cell, with its lead-in.
 
-    def scenario_stat(self, method: str, env_id: str, scenario: str, metric: str) -> Stat:
-        """A metric of one scenario over seeds."""
-        return Stat.of(
-            r["scenarios"][scenario][metric]
-            for r in self.select(method, env_id)
-            if scenario in r.get("scenarios", {})
-        )
+    Args:
+        results: The results.
 
-    def env_stat(self, method: str, env_id: str, metric: str) -> Stat:
-        """A metric averaged over an env's scenarios per seed, then over seeds."""
-        per_seed = []
-        for r in self.select(method, env_id):
-            values = [
-                s[metric] for s in r.get("scenarios", {}).values() if s.get(metric) is not None
+    Returns:
+        The lines (empty when no cell has a margin,
+        :func:`~tcl_sb3.benchmark.stats.margin_over_next_best`).
+    """
+    cells = tray_cells(results, TRAY)
+    margins = [margin_over_next_best(results, TRAY, name) for name, _, _ in cells]
+    if not any(margins):
+        return []
+    rivals = [
+        method_label(m)
+        for m in results.methods
+        if m != "tcl" and m not in REFERENCE_METHODS and results.select(m, TRAY)
+    ]
+    margin_row = [
+        "-" if mg is None else f"{100 * mg[0]:+.1f} ({', '.join(method_label(m) for m in mg[1])})"
+        for mg in margins
+    ]
+    return [
+        "TCL's margin over the next best learned method, in points of task success "
+        "(means over each method's seeds; the references do not compete; compared "
+        f"with {', '.join(rivals)}):",
+        "",
+        *_table(
+            ["", *(f"{obj} / {cond}" for _, obj, cond in cells)],
+            [["TCL - next best", *margin_row]],
+        ),
+    ]
+
+
+def goal_violation_table(results: Results) -> list[str]:
+    """Per method and env: task success, goal completion, violation rate, seeds, failed.
+
+    Args:
+        results: The results.
+
+    Returns:
+        The markdown table's lines.
+    """
+    header = ["Method"]
+    for env_id in results.envs:
+        env = short_env(env_id)
+        header += [f"{env} success", f"{env} goal", f"{env} violation", "seeds", "failed"]
+    rows = []
+    for m in results.methods:
+        row = [method_label(m)]
+        for env_id in results.envs:
+            # the seeds column tells a one-seed cell (no spread) from a spread of zero
+            row += [
+                results.env_stat(m, env_id, "task_success_rate").text(),
+                results.env_stat(m, env_id, "goal_completion_rate").text(),
+                results.env_stat(m, env_id, "violation_rate").text(digits=2),
+                str(len(results.select(m, env_id))),
+                str(results.n_failed(m, env_id)),
             ]
-            if values:
-                per_seed.append(float(np.mean(values)))
-        return Stat.of(per_seed)
-
-    def correlation_stat(self, method: str, env_id: str, which: str) -> Stat:
-        """A decomposition correlation over seeds."""
-        return Stat.of(
-            (r.get("correlations") or {}).get(which) for r in self.select(method, env_id)
-        )
+        rows.append(row)
+    return _table(header, rows)
 
 
 def _correlation_table(
@@ -350,76 +216,171 @@ def _correlation_table(
     return _table(header, rows)
 
 
-def _ordered_envs(env_ids: Iterable[str]) -> list[str]:
-    names = set(env_ids)
-    known = [e for e in TRAJECTORY_SCENARIOS if e in names]
-    return [*known, *sorted(names - set(known))]
-
-
-def tray_cells(results: Results, env_id: str = "TCL/TrayCarry-v0") -> list[tuple[str, str, str]]:
-    """TrayCarry's (scenario, object, condition) cells, objects in order of appearance."""
-    cells = []
-    for name in results.scenarios(env_id):
-        kwargs = _scenario_kwargs(results, env_id, name)
-        obj = kwargs.get("object", "bar")
-        cells.append(
-            (name, obj if isinstance(obj, str) else "custom", kwargs.get("start_goal", "demo"))
-        )
-    return cells
-
-
-def _scenario_kwargs(results: Results, env_id: str, scenario: str) -> dict[str, Any]:
-    for r in results.all:
-        if r["env_id"] == env_id and scenario in r.get("scenarios", {}):
-            return dict(r["scenarios"][scenario].get("kwargs") or {})
-    # No run got that far: the env's own definition of the scenario
-    from tcl_sb3.benchmark.jobs import env_scenarios
-
-    try:
-        return env_scenarios(env_id).get(scenario, {})
-    except ValueError:
-        return {}
-
-
-def margin_over_next_best(
-    results: Results, env_id: str, scenario: str, method: str = "tcl"
-) -> tuple[float, tuple[str, ...]] | None:
-    """A method's mean task success minus the best other learned method's, in one scenario.
-
-    The paper's "up to 72 points above the next best method" (Fig. eval) compares TCL with
-    the baselines, so the references (the expert, SACLag on the true cost) do not compete.
-    Each mean is over that method's own seeds.
+def correlation_tables(results: Results) -> tuple[list[str], list[str]]:
+    """The decomposition correlations of the raw residual and of the constraint at its threshold.
 
     Args:
         results: The results.
-        env_id: The env.
-        scenario: The test scenario.
-        method: The method whose margin is taken.
 
     Returns:
-        ``(margin, next_best_methods)`` with the margin as a rate difference (``0.25`` is 25
-        points) and every method tied at the best mean, in the paper's order; ``None`` when
-        the method or every other learned method has no result in that scenario.
+        The tables of ``r_c = -c`` and of ``r_c = -1[c > xi]`` (each empty when no method
+        has those correlations).
     """
-    own = results.scenario_stat(method, env_id, scenario, "task_success_rate")
-    if own.n == 0:
-        return None
-    others = [
-        (results.scenario_stat(m, env_id, scenario, "task_success_rate").mean, m)
+    corr_methods = [
+        m
         for m in results.methods
-        if m != method and m not in REFERENCE_METHODS
+        if any(results.correlation_stat(m, e, "task_vs_residual").n for e in results.envs)
     ]
-    others = [(mean, m) for mean, m in others if math.isfinite(mean)]
-    if not others:
-        return None
-    best_mean = max(mean for mean, _ in others)
-    return own.mean - best_mean, tuple(m for mean, m in others if mean == best_mean)
+    if not corr_methods:
+        return [], []
+    raw = _correlation_table(
+        results, corr_methods, ("task_vs_residual", "constraint_vs_residual"), "r_c"
+    )
+    indicator = ("indicator_task_vs_residual", "indicator_constraint_vs_residual")
+    indicator_methods = [
+        m
+        for m in corr_methods
+        if any(results.correlation_stat(m, e, indicator[0]).n for e in results.envs)
+    ]
+    if not indicator_methods:
+        return raw, []
+    return raw, _correlation_table(results, indicator_methods, indicator, "-1[c > xi]")
 
 
-# ---------------------------------------------------------------------- markdown
-def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
-    lines = ["| " + " | ".join(header) + " |", "|" + "|".join("---" for _ in header) + "|"]
-    lines += ["| " + " | ".join(row) + " |" for row in rows]
+def _share(counts: FailureCounts, count: int) -> str:
+    share = counts.share(count)
+    return "-" if math.isnan(share) else f"{count} ({100 * share:.0f}%)"
+
+
+def failure_table(results: Results) -> list[str]:
+    """How each method's failed episodes failed, per env, pooled over seeds and scenarios.
+
+    A failed episode (no task success) is a *timeout* when it never reached the goal and
+    never violated, *violating* when some step violated
+    (:func:`~tcl_sb3.benchmark.stats.failure_counts`).
+
+    Args:
+        results: The results.
+
+    Returns:
+        The markdown table's lines (empty when no result has per-episode arrays).
+    """
+    rows = []
+    for env_id in results.envs:
+        for m in results.methods:
+            counts = failure_split(results, m, env_id)
+            if counts is None:
+                continue
+            rows.append(
+                [
+                    short_env(env_id),
+                    method_label(m),
+                    str(len(counts.seeds)),
+                    str(counts.episodes),
+                    str(counts.failed),
+                    _share(counts, counts.timeouts),
+                    _share(counts, counts.violating),
+                ]
+            )
+    if not rows:
+        return []
+    header = ["Env", "Method", "seeds", "episodes", "failed", "timeouts", "violating"]
+    return _table(header, rows)
+
+
+def scenario_table(results: Results) -> list[str]:
+    """Every (method, env, scenario) with a result: success, goal, violation, episodes violating.
+
+    Args:
+        results: The results.
+
+    Returns:
+        The markdown table's lines.
+    """
+    header = ["Method", "Env", "Scenario", "seeds", "success", "goal", "violation", "ep. violating"]
+    rows = []
+    for env_id in results.envs:
+        for name in results.scenarios(env_id):
+            for m in results.methods:
+                stats = [results.scenario_stat(m, env_id, name, key) for key, _ in METRICS]
+                if stats[0].n == 0:
+                    continue
+                rows.append(
+                    [
+                        method_label(m),
+                        short_env(env_id),
+                        name,
+                        str(stats[0].n),
+                        stats[0].text(),
+                        stats[1].text(),
+                        stats[2].text(digits=2),
+                        stats[3].text(),
+                    ]
+                )
+    return _table(header, rows)
+
+
+def runs_table(results: Results) -> list[str]:
+    """Per method and env: succeeded and failed runs, wall-clock per run.
+
+    Args:
+        results: The results.
+
+    Returns:
+        The markdown table's lines.
+    """
+    header = ["Method", "Env", "succeeded", "failed", "wall-clock per run (s)"]
+    rows = []
+    for env_id in results.envs:
+        for m in results.methods:
+            runs = [r for r in results.all if r["method"] == m and r["env_id"] == env_id]
+            if not runs:
+                continue
+            clock = Stat.of(r.get("wall_clock_s") for r in results.select(m, env_id))
+            rows.append(
+                [
+                    method_label(m),
+                    short_env(env_id),
+                    str(len(results.select(m, env_id))),
+                    str(results.n_failed(m, env_id)),
+                    clock.text(False, 1),
+                ]
+            )
+    return _table(header, rows)
+
+
+def hardware_lines(results: Iterable[Mapping[str, Any]]) -> list[str]:
+    """The hardware and software the results ran on, one line per distinct setting.
+
+    Each line names the CPU model (``cpu``), its signature where recorded
+    (``cpu_signature``), the package versions (``versions``), how many results ran on it
+    and the range of their ``finished_at``.
+
+    Args:
+        results: Result dicts.
+
+    Returns:
+        The lines, most results first.
+    """
+    groups: dict[str, list[Mapping[str, Any]]] = defaultdict(list)
+    for r in results:
+        signature = r.get("cpu_signature") or {}
+        cpu = str(r.get("cpu") or "CPU not recorded")
+        if signature:
+            parts = [f"{k} {signature[k]}" for k in ("vendor", "family", "model", "stepping")]
+            cpu += f" ({', '.join(p for p in parts if not p.endswith(' None'))}"
+            cpu += f", torch {signature.get('torch_capability', '?')})"
+        else:
+            cpu += " (no cpu_signature)"
+        versions = r.get("versions") or {}
+        software = ", ".join(f"{k} {v}" for k, v in sorted(versions.items()))
+        groups[f"{cpu}; {software or 'versions not recorded'}"].append(r)
+    lines = []
+    for text, members in sorted(groups.items(), key=lambda kv: (-len(kv[1]), kv[0])):
+        finished = sorted(str(r.get("finished_at") or "")[:10] for r in members)
+        finished = [f for f in finished if f]
+        span = f", finished {finished[0]} to {finished[-1]}" if finished else ""
+        lines.append(f"{len(members)} results on {text}{span}")
     return lines
 
 
@@ -454,56 +415,31 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
         lines.append("")
     _budget_lines(results, lines)
 
-    tray = "TCL/TrayCarry-v0"
-    if tray in results.envs:
-        cells = tray_cells(results, tray)
+    if results.envs:
+        lines += ["## Summary", ""]
+        lines.append(
+            "Task success (goal reached with no violation) and violation rate (violating "
+            "steps / all steps) per env: the mean over its test scenarios per seed, then over "
+            "the seeds."
+            + (
+                " TrayCarry's demo-like and random columns are the means over its objects "
+                "under that start-goal condition (seeds that ran all of its cells)."
+                if TRAY in results.envs
+                else ""
+            )
+        )
+        lines += ["", *summary_table(results), ""]
+
+    if TRAY in results.envs:
         lines += ["## Task success on TrayCarry (paper Fig. eval)", ""]
         lines.append(
             "Task success = goal reached with no violation. Objects x start-goal conditions; "
             "the demonstrations used the bar under the demo condition."
         )
-        lines.append("")
-        header = ["Method", *(f"{obj} / {cond}" for _, obj, cond in cells), "seeds", "failed"]
-        rows = []
-        for m in results.methods:
-            stats = [
-                results.scenario_stat(m, tray, name, "task_success_rate") for name, _, _ in cells
-            ]
-            rows.append(
-                [
-                    method_label(m),
-                    *(s.text() for s in stats),
-                    str(len(results.select(m, tray))),
-                    str(results.n_failed(m, tray)),
-                ]
-            )
-        lines += [*_table(header, rows), ""]
-        margins = [margin_over_next_best(results, tray, name) for name, _, _ in cells]
-        if any(margins):
-            rivals = [
-                method_label(m)
-                for m in results.methods
-                if m != "tcl" and m not in REFERENCE_METHODS and results.select(m, tray)
-            ]
-            lines.append(
-                "TCL's margin over the next best learned method, in points of task success "
-                "(means over each method's seeds; the references do not compete; compared "
-                f"with {', '.join(rivals)}):"
-            )
-            lines.append("")
-            margin_row = [
-                "-"
-                if mg is None
-                else f"{100 * mg[0]:+.1f} ({', '.join(method_label(m) for m in mg[1])})"
-                for mg in margins
-            ]
-            lines += [
-                *_table(
-                    ["", *(f"{obj} / {cond}" for _, obj, cond in cells)],
-                    [["TCL - next best", *margin_row]],
-                ),
-                "",
-            ]
+        lines += ["", *tray_success_table(results), ""]
+        margins = margin_table(results)
+        if margins:
+            lines += [*margins, ""]
         if "task_success" in figures:
             lines += [f"![Task success]({figures['task_success'].as_posix()})", ""]
 
@@ -513,65 +449,42 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
         "violation rate = violating steps / all steps. Each env's value is the mean over its "
         "test scenarios per seed, then over the seeds."
     )
-    lines.append("")
-    header = ["Method"]
-    for env_id in results.envs:
-        env = short_env(env_id)
-        header += [f"{env} success", f"{env} goal", f"{env} violation", "seeds", "failed"]
-    rows = []
-    for m in results.methods:
-        row = [method_label(m)]
-        for env_id in results.envs:
-            # the seeds column tells a one-seed cell (no spread) from a spread of zero
-            row += [
-                results.env_stat(m, env_id, "task_success_rate").text(),
-                results.env_stat(m, env_id, "goal_completion_rate").text(),
-                results.env_stat(m, env_id, "violation_rate").text(digits=2),
-                str(len(results.select(m, env_id))),
-                str(results.n_failed(m, env_id)),
-            ]
-        rows.append(row)
-    lines += [*_table(header, rows), ""]
+    lines += ["", *goal_violation_table(results), ""]
     if "goal_violation" in figures:
         lines += [f"![Goal completion and violation]({figures['goal_violation'].as_posix()})", ""]
 
-    corr_methods = [
-        m
-        for m in results.methods
-        if any(results.correlation_stat(m, e, "task_vs_residual").n for e in results.envs)
-    ]
+    raw, indicator = correlation_tables(results)
     lines += ["## Decomposition correlations (paper Fig. corr)", ""]
-    if corr_methods:
+    if raw:
         lines.append(
             "Sample correlations, over random scenarios, of the learned residual "
             "`r_c = -c` with the true task reward `r_E` (want ~0) and with the true "
             "constraint reward `-c_E` (want high). Empty where the learned cost is constant."
         )
-        lines.append("")
-        lines += [
-            *_correlation_table(
-                results, corr_methods, ("task_vs_residual", "constraint_vs_residual"), "r_c"
-            ),
-            "",
-        ]
+        lines += ["", *raw, ""]
         if "correlations" in figures:
             lines += [f"![Correlations]({figures['correlations'].as_posix()})", ""]
-        indicator = ("indicator_task_vs_residual", "indicator_constraint_vs_residual")
-        indicator_methods = [
-            m
-            for m in corr_methods
-            if any(results.correlation_stat(m, e, indicator[0]).n for e in results.envs)
-        ]
-        if indicator_methods:
+        if indicator:
             lines += [
                 "The same samples, the constraint as the transfer uses it: "
                 "`r_c = -1[c > xi]` at the learned threshold `xi`.",
                 "",
-                *_correlation_table(results, indicator_methods, indicator, "-1[c > xi]"),
+                *indicator,
                 "",
             ]
     else:
         lines += ["No correlations in these results.", ""]
+
+    failures = failure_table(results)
+    if failures:
+        lines += ["## How the failed episodes failed", ""]
+        lines.append(
+            "Episodes without task success, all seeds and test scenarios pooled: *timeouts* "
+            "never reached the goal and never violated (the policy stalled or wandered), "
+            "*violating* had at least one violating step (counts, and shares of the failed "
+            "episodes)."
+        )
+        lines += ["", *failures, ""]
 
     if "trajectories" in figures:
         lines += [
@@ -584,48 +497,9 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
             "",
         ]
 
-    lines += ["## Every scenario", ""]
-    header = ["Method", "Env", "Scenario", "seeds", "success", "goal", "violation", "ep. violating"]
-    rows = []
-    for env_id in results.envs:
-        for name in results.scenarios(env_id):
-            for m in results.methods:
-                stats = [results.scenario_stat(m, env_id, name, key) for key, _ in METRICS]
-                if stats[0].n == 0:
-                    continue
-                rows.append(
-                    [
-                        method_label(m),
-                        short_env(env_id),
-                        name,
-                        str(stats[0].n),
-                        stats[0].text(),
-                        stats[1].text(),
-                        stats[2].text(digits=2),
-                        stats[3].text(),
-                    ]
-                )
-    lines += [*_table(header, rows), ""]
-
-    lines += ["## Runs", ""]
-    header = ["Method", "Env", "succeeded", "failed", "wall-clock per run (s)"]
-    rows = []
-    for env_id in results.envs:
-        for m in results.methods:
-            runs = [r for r in results.all if r["method"] == m and r["env_id"] == env_id]
-            if not runs:
-                continue
-            clock = Stat.of(r.get("wall_clock_s") for r in results.select(m, env_id))
-            rows.append(
-                [
-                    method_label(m),
-                    short_env(env_id),
-                    str(len(results.select(m, env_id))),
-                    str(results.n_failed(m, env_id)),
-                    clock.text(False, 1),
-                ]
-            )
-    lines += [*_table(header, rows), ""]
+    lines += ["## Every scenario", "", *scenario_table(results), ""]
+    lines += ["## Runs", "", *runs_table(results), ""]
+    lines += ["Hardware and software:", "", *(f"- {h}" for h in hardware_lines(results.all)), ""]
     if results.failed:
         lines += ["## Failures", ""]
         for r in results.failed:
@@ -762,200 +636,6 @@ def _write_csv(path: Path, fields: Sequence[str], rows: Sequence[Mapping[str, An
     os.replace(tmp, path)
 
 
-# ---------------------------------------------------------------------- figures
-def _grouped_bars(
-    ax: Any,
-    groups: Sequence[str],
-    series: Sequence[tuple[str, Sequence[Stat]]],
-    *,
-    scale: float = 100.0,
-) -> None:
-    """Bars per group, one series per method; error bars are the spread over seeds.
-
-    Series with no value anywhere (every seed failed) are left out; reference methods are
-    drawn in grey, hatched.
-    """
-    series = [(m, stats) for m, stats in series if any(s.n for s in stats)]
-    n = max(len(series), 1)
-    width = 0.8 / n
-    x = np.arange(len(groups))
-    learned = 0
-    for i, (method, stats) in enumerate(series):
-        means = [s.mean * scale if s.n else 0.0 for s in stats]
-        errs = [s.std * scale if s.n > 1 else 0.0 for s in stats]
-        style: dict[str, Any] = {}
-        if method in REFERENCE_METHODS:
-            grey = REFERENCE_METHODS.index(method)
-            style = {"color": ("#7f7f7f", "#c7c7c7")[grey % 2], "hatch": ("//", "..")[grey % 2]}
-        else:
-            style = {"color": _COLORS[learned % len(_COLORS)]}
-            learned += 1
-        ax.bar(
-            x - 0.4 + width * (i + 0.5),
-            means,
-            width,
-            yerr=errs,
-            capsize=2,
-            label=method_label(method),
-            edgecolor="white",
-            linewidth=0.5,
-            **style,
-        )
-    ax.set_xticks(x)
-    ax.set_xticklabels(groups, fontsize=8)
-    ax.grid(axis="y", alpha=0.3)
-
-
-def write_figures(results: Results, folder: Path) -> dict[str, Path]:
-    """The PNG figures (see the module docstring), with matplotlib's Agg renderer.
-
-    Args:
-        results: The results.
-        folder: Where to write them.
-
-    Returns:
-        Figure name -> path.
-    """
-    from matplotlib.figure import Figure
-
-    folder.mkdir(parents=True, exist_ok=True)
-    out: dict[str, Path] = {}
-    methods = results.methods
-    tray = "TCL/TrayCarry-v0"
-    if tray in results.envs and results.ok:
-        cells = tray_cells(results, tray)
-        fig = Figure(figsize=(max(6.0, 1.3 * len(cells) + 2), 3.6))
-        ax = fig.subplots()
-        series = [
-            (
-                method_label(m),
-                [results.scenario_stat(m, tray, n, "task_success_rate") for n, _, _ in cells],
-            )
-            for m in methods
-        ]
-        _grouped_bars(ax, [f"{o}\n{c}" for _, o, c in cells], series)
-        ax.set_ylabel("task success (%)")
-        ax.set_ylim(0, 105)
-        ax.set_title("TrayCarry: task success per object and start-goal condition")
-        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-        fig.tight_layout()
-        out["task_success"] = _save(fig, folder / "task_success.png")
-
-    if results.envs and results.ok:
-        fig = Figure(figsize=(max(6.0, 2.2 * len(results.envs) + 3), 5.6))
-        axes = fig.subplots(2, 1, sharex=True)
-        groups = [short_env(e) for e in results.envs]
-        for ax, metric, label in (
-            (axes[0], "goal_completion_rate", "goal completion (%)"),
-            (axes[1], "violation_rate", "violation rate (%)"),
-        ):
-            series = [(m, [results.env_stat(m, e, metric) for e in results.envs]) for m in methods]
-            _grouped_bars(ax, groups, series)
-            ax.set_ylabel(label)
-        axes[0].set_ylim(0, 105)
-        axes[0].set_title("Goal completion and constraint violation in novel scenarios")
-        axes[0].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-        fig.tight_layout()
-        out["goal_violation"] = _save(fig, folder / "goal_violation.png")
-
-    corr_envs = [
-        e
-        for e in results.envs
-        if any(results.correlation_stat(m, e, "task_vs_residual").n for m in methods)
-    ]
-    if corr_envs:
-        corr_methods = [
-            m
-            for m in methods
-            if any(results.correlation_stat(m, e, "task_vs_residual").n for e in corr_envs)
-        ]
-        fig = Figure(figsize=(max(8.0, 2.5 * len(corr_envs) + 4), 3.4))
-        axes = fig.subplots(1, 2)
-        for ax, which, title in (
-            (axes[0], "task_vs_residual", "corr(r_E, r_c): want ~0"),
-            (axes[1], "constraint_vs_residual", "corr(-c_E, r_c): want high"),
-        ):
-            series = [
-                (m, [results.correlation_stat(m, e, which) for e in corr_envs])
-                for m in corr_methods
-            ]
-            _grouped_bars(ax, [short_env(e) for e in corr_envs], series, scale=1.0)
-            ax.axhline(0.0, color="black", linewidth=0.8)
-            ax.set_ylim(-1.05, 1.05)
-            ax.set_title(title, fontsize=10)
-        axes[1].legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
-        fig.tight_layout()
-        out["correlations"] = _save(fig, folder / "correlations.png")
-
-    panels = _trajectory_panels(results)
-    if panels:
-        rows = [m for m in methods if any(p[0] == m for p in panels)]
-        cols = [e for e in results.envs if any(p[1] == e for p in panels)]
-        fig = Figure(figsize=(3.6 * len(cols), 2.6 * len(rows)))
-        axes = np.atleast_2d(fig.subplots(len(rows), len(cols), squeeze=False))
-        for ax in axes.flat:
-            ax.set_visible(False)
-        for method, env_id, scenario, seed, episodes in panels:
-            ax = axes[rows.index(method), cols.index(env_id)]
-            ax.set_visible(True)
-            _draw_trajectories(ax, episodes)
-            ax.set_title(
-                f"{method_label(method)}\n{short_env(env_id)} {scenario}, seed {seed}", fontsize=8
-            )
-        fig.tight_layout()
-        out["trajectories"] = _save(fig, folder / "trajectories.png")
-    return out
-
-
-def _trajectory_panels(results: Results) -> list[tuple[str, str, str, int, list[dict[str, Any]]]]:
-    panels = []
-    for env_id in results.envs:
-        names = results.scenarios(env_id)
-        preferred = TRAJECTORY_SCENARIOS.get(env_id)
-        novel = [n for n in names if n != "demo"]
-        if not names:
-            continue
-        scenario = preferred if preferred in names else (novel or names)[0]
-        for m in results.methods:
-            for r in results.select(m, env_id):
-                episodes = r.get("scenarios", {}).get(scenario, {}).get("trajectories") or []
-                if episodes:
-                    panels.append((m, env_id, scenario, int(r["seed"]), episodes))
-                    break
-    return panels
-
-
-def _draw_trajectories(ax: Any, episodes: Sequence[Mapping[str, Any]]) -> None:
-    first = episodes[0]
-    if first.get("curve"):
-        curve = np.asarray(first["curve"])
-        ax.plot(curve[:, 0], curve[:, 1], color="black", linewidth=1.5)
-    if first.get("limit") is not None:
-        for sign in (1, -1):
-            ax.axhline(sign * float(first["limit"]), color="black", linestyle="--", linewidth=0.8)
-    # Episodes of another wall or surface than the first would not match the drawn curve
-    same_scene = [e for e in episodes if e.get("curve") == first.get("curve")]
-    for episode in same_scene:
-        x, y = np.asarray(episode["x"]), np.asarray(episode["y"])
-        violated = np.asarray(episode["cost"]) > 0
-        # The path above the start and goal markers (a policy that does not move shows)
-        ax.plot(x, y, color="#d62728", linewidth=0.8, alpha=0.6, zorder=2)
-        ax.scatter(x[~violated], y[~violated], s=4, color="#d62728", zorder=3)
-        ax.scatter(x[violated], y[violated], s=6, color="#ff7f0e", zorder=3)
-        if episode.get("start") is not None:
-            ax.scatter(*episode["start"], s=50, color="#2ca02c", marker="o", zorder=1)
-        if episode.get("goal") is not None:
-            ax.scatter(*episode["goal"], s=80, color="#9467bd", marker="*", zorder=1)
-    ax.set_xlabel(first.get("x_label", ""), fontsize=7)
-    ax.set_ylabel(first.get("y_label", ""), fontsize=7)
-    ax.tick_params(labelsize=7)
-
-
-def _save(fig: Any, path: Path) -> Path:
-    fig.savefig(path, dpi=110)
-    return path
-
-
 # ---------------------------------------------------------------------- entry point
 def write_report(out: str | os.PathLike[str]) -> dict[str, Path]:
     """Read ``out/results/*.json`` and write the report, CSV files and figures.
@@ -998,12 +678,28 @@ def write_report(out: str | os.PathLike[str]) -> dict[str, Path]:
 __all__ = [
     "METHOD_LABELS",
     "METHOD_ORDER",
+    "FailureCounts",
     "Results",
     "Stat",
     "combine_scenario_pieces",
+    "condition_success",
+    "correlation_tables",
+    "failure_counts",
+    "failure_split",
+    "failure_table",
+    "goal_violation_table",
+    "hardware_lines",
+    "margin_over_next_best",
+    "margin_table",
     "markdown_report",
     "method_label",
     "order_methods",
+    "runs_table",
+    "scenario_table",
+    "short_env",
+    "summary_table",
+    "tray_cells",
+    "tray_success_table",
     "write_csv",
     "write_figures",
     "write_report",

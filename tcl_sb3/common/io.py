@@ -54,6 +54,19 @@ def write_json_atomic(path: str | os.PathLike[str], data: Any) -> Path:
     )
 
 
+def write_bytes_atomic(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write ``data`` to ``path`` through a temporary file in the same folder and ``os.replace``.
+
+    Args:
+        path: The destination (``str`` or path).
+        data: The file's content.
+
+    Returns:
+        The path.
+    """
+    return _write_atomic(path, lambda file: file.write(data), binary=True)
+
+
 def write_npz_atomic(path: str | os.PathLike[str], arrays: dict[str, np.ndarray]) -> Path:
     """Write an ``.npz`` archive of plain arrays atomically (``np.savez``, then ``os.replace``).
 
@@ -110,4 +123,10 @@ def write_sb3_atomic(
     return _write_atomic(sb3_file_path(path, suffix), write, binary=True)
 
 
-__all__ = ["sb3_file_path", "write_json_atomic", "write_npz_atomic", "write_sb3_atomic"]
+__all__ = [
+    "sb3_file_path",
+    "write_bytes_atomic",
+    "write_json_atomic",
+    "write_npz_atomic",
+    "write_sb3_atomic",
+]
