@@ -28,21 +28,8 @@ from numpy.typing import NDArray
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids that the functions here accept)
 from tcl_sb3.common.checks import check_non_negative, check_positive_ints, is_integer
-from tcl_sb3.common.costs import check_finite_as
-
-
-class Policy(Protocol):
-    """Anything with SB3's ``predict`` (SB3 models, ``tcl_gym`` scripted policies)."""
-
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[Any, Any]:
-        """Actions for a batch of observations."""
-        ...
+from tcl_sb3.common.costs import true_cost
+from tcl_sb3.common.policy import Policy
 
 
 @dataclass(frozen=True)
@@ -78,23 +65,6 @@ class RolloutMetrics:
         else:
             del out["per_episode"]
         return out
-
-
-def true_cost(info: Mapping[str, Any]) -> float:
-    """The ground-truth cost of a step's ``info``, even under a learned-cost wrapper.
-
-    Raises:
-        ValueError: If the key is missing, or its value is not a real number that is finite
-            in ``float64`` (a ``str``, ``bool`` or ``None`` is refused, as in training).
-    """
-    if "true_cost" in info:
-        return check_finite_as(info["true_cost"], what="info['true_cost']", dtype=np.float64)
-    if "cost" not in info:
-        raise ValueError(
-            "The environment's info has no 'cost' (nor 'true_cost') key; evaluation needs "
-            "the ground-truth constraint cost in info['cost'] (tcl_gym envs provide it)."
-        )
-    return check_finite_as(info["cost"], what="info['cost']", dtype=np.float64)
 
 
 def evaluate(

@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Callable, Mapping
-from typing import Any, Literal, Protocol, SupportsFloat
+from typing import Any, Literal, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -29,7 +29,9 @@ from stable_baselines3.common.type_aliases import MaybeCallback
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids)
 from tcl_sb3.common.checks import check_fraction, check_positive_ints
-from tcl_sb3.common.constraint import LearnedConstraint, LearnedFunction
+from tcl_sb3.common.constraint import Constraint, LearnedConstraint, LearnedFunction
+from tcl_sb3.common.costs import COST_KEY, TRUE_COST_KEY
+from tcl_sb3.common.feature_constraint import FeatureConstraint
 from tcl_sb3.common.safe_load import NpzArchive
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.sac_lag import SACLag
@@ -62,33 +64,6 @@ def with_transfer_multiplier(saclag_kwargs: Mapping[str, Any]) -> dict[str, Any]
 TaskReward = LearnedFunction | Callable[[Any, Any], Any]
 
 
-class Constraint(Protocol):
-    """What the transfer step reads of a learned constraint (duck-typed).
-
-    :class:`~tcl_sb3.common.constraint.LearnedConstraint` (TCL and the neural baselines)
-    and :class:`~tcl_sb3.baselines.feature_constraint.FeatureConstraint` (FC) have it.
-    """
-
-    @property
-    def threshold(self) -> float:
-        """``xi``: ``c(s, a) <= xi`` is valid."""
-        ...
-
-    @property
-    def observation_dim(self) -> int:
-        """Size of the observations the cost reads."""
-        ...
-
-    @property
-    def action_dim(self) -> int:
-        """Size of the actions the cost reads."""
-        ...
-
-    def cost(self, obs: Any, actions: Any) -> Any:
-        """The batched cost ``c(next_obs, env_actions)``."""
-        ...
-
-
 def _file_kind(path: str | os.PathLike[str]) -> str | None:
     """The ``kind`` in a constraint file's JSON metadata, or ``None`` if unreadable."""
     try:  # within tcl_sb3.common.safe_load's caps; the loader reports the problem
@@ -102,8 +77,8 @@ def _file_kind(path: str | os.PathLike[str]) -> str | None:
 def load_constraint(path: str | os.PathLike[str]) -> Constraint:
     """Load any constraint file, by the ``kind`` its metadata names (no code is executed).
 
-    ``"feature_constraint"``: a :class:`~tcl_sb3.baselines.feature_constraint.FeatureConstraint`;
-    anything else is read by :meth:`LearnedConstraint.load
+    ``"feature_constraint"``: a :class:`~tcl_sb3.common.feature_constraint.FeatureConstraint`
+    (FC's); anything else is read by :meth:`LearnedConstraint.load
     <tcl_sb3.common.constraint.LearnedFunction.load>` (which raises a clear ``ValueError``
     on a file that is not a constraint).
 
@@ -113,9 +88,7 @@ def load_constraint(path: str | os.PathLike[str]) -> Constraint:
     Returns:
         The constraint.
     """
-    if _file_kind(path) == "feature_constraint":
-        from tcl_sb3.baselines.feature_constraint import FeatureConstraint
-
+    if _file_kind(path) == FeatureConstraint.kind:
         return FeatureConstraint.load(path)
     return LearnedConstraint.load(path)
 
@@ -258,23 +231,23 @@ class RewardDecompositionWrapper(gym.Wrapper[Any, Any, Any, Any]):
         """Reset the env; its own cost (if any) moves to ``info["true_cost"]``."""
         obs, info = self.env.reset(seed=seed, options=options)
         info = dict(info)
-        if "cost" in info:
-            info["true_cost"] = info.pop("cost")
+        if COST_KEY in info:
+            info[TRUE_COST_KEY] = info.pop(COST_KEY)
         return obs, info
 
     def step(self, action: Any) -> tuple[Any, SupportsFloat, bool, bool, dict[str, Any]]:
         """Step the env with the new task reward and the learned cost (see the class)."""
         obs, reward, terminated, truncated, info = self.env.step(action)
         info = dict(info)
-        if "cost" in info:
-            info["true_cost"] = info.pop("cost")
+        if COST_KEY in info:
+            info[TRUE_COST_KEY] = info.pop(COST_KEY)
         # c(s, a) on (observation after the step, action taken), as TCL learned it
         learned = float(self.constraint.cost(obs, action))
         info["learned_cost"] = learned
         if self.cost_mode == "raw":
-            info["cost"] = learned - self.constraint.threshold
+            info[COST_KEY] = learned - self.constraint.threshold
         else:
-            info["cost"] = float(learned > self.constraint.threshold)
+            info[COST_KEY] = float(learned > self.constraint.threshold)
         if self.task_reward is not None:
             info["env_reward"] = float(reward)
             reward = self._task_reward(obs, action)

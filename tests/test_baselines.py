@@ -271,12 +271,10 @@ def test_airl_constraint_learns_the_forbidden_actions() -> None:
 
 
 def test_feature_constraint_is_the_demonstrated_range() -> None:
-    from tcl_sb3.baselines import FeatureConstraint
+    from tcl_sb3.baselines.feature_constraint import demonstrated_ranges
 
     space = gym.spaces.Box(-1.0, 1.0, (1,), np.float32)
-    fc = FeatureConstraint.from_demonstrations(
-        toy_demonstrations(), space, space, obs_indices=[], action_indices=[0]
-    )
+    fc = demonstrated_ranges(toy_demonstrations(), space, space, obs_indices=[], action_indices=[0])
     acts = toy_demonstrations().acts
     assert fc.low[0] == pytest.approx(acts.min()) and fc.high[0] == pytest.approx(acts.max())
     grid = np.linspace(-1, 1, 201).reshape(-1, 1)
@@ -308,7 +306,7 @@ def test_feature_constraint_on_wall_follow_is_inside_the_true_band() -> None:
 
 
 def test_feature_constraint_files_batches_and_errors(tmp_path: Path) -> None:
-    from tcl_sb3.baselines import FeatureConstraint
+    from tcl_sb3.baselines.feature_constraint import FeatureConstraint, demonstrated_ranges
 
     fc = FeatureConstraint(
         [0, 2],
@@ -377,7 +375,7 @@ def test_feature_constraint_files_batches_and_errors(tmp_path: Path) -> None:
         with pytest.raises(ValueError):
             FeatureConstraint(**{**base, **kwargs})
     with pytest.raises(ValueError, match="margin"):
-        FeatureConstraint.from_demonstrations(
+        demonstrated_ranges(
             toy_demonstrations(),
             gym.spaces.Box(-1, 1, (1,)),
             gym.spaces.Box(-1, 1, (1,)),

@@ -26,7 +26,7 @@ from tcl_sb3.baselines import (
     GAILConstraint,
     ICLSoft,
 )
-from tcl_sb3.baselines.feature_constraint import learn_feature_constraint
+from tcl_sb3.baselines.feature_constraint import demonstrated_ranges, learn_feature_constraint
 from tcl_sb3.common.envs import ActionThresholdEnv
 from tcl_sb3.evaluation import decomposition_correlations, evaluate
 from tcl_sb3.transfer import RewardDecompositionWrapper, transfer
@@ -212,9 +212,7 @@ def test_feature_constraint_accepts_numpy_bounds_and_indices() -> None:
 def test_feature_constraint_margin_is_named(bad: Any) -> None:
     box = gym.spaces.Box(-1, 1, (1,))
     with pytest.raises(ValueError, match="`margin`"):
-        FeatureConstraint.from_demonstrations(
-            toy_demonstrations(), box, box, obs_indices=[0], margin=bad
-        )
+        demonstrated_ranges(toy_demonstrations(), box, box, obs_indices=[0], margin=bad)
     # checked before the env is made or the shipped demonstrations are read
     with pytest.raises(ValueError, match="`margin`"):
         learn_feature_constraint("no-such-env", margin=bad)

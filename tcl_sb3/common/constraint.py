@@ -11,6 +11,9 @@ that led to it; see :mod:`tcl_sb3.common.reward_nets`). Two kinds:
   baselines that learn a cost net directly use one term.
 * :class:`LearnedReward`: a reward, e.g. TCL's task reward ``r_p``.
 
+:class:`Constraint` is what the transfer step reads of any constraint: a learned one or
+FC's :class:`~tcl_sb3.common.feature_constraint.FeatureConstraint`.
+
 Both have a torch :meth:`~LearnedFunction.forward` on tensors (normalised actions, for
 training code) and numpy methods (env actions, clipped to the action box as the envs do:
 :meth:`LearnedConstraint.cost`, :meth:`LearnedReward.reward`, :meth:`~LearnedFunction.predict`).
@@ -35,7 +38,7 @@ import os
 import re
 from collections.abc import Mapping
 from pathlib import Path
-from typing import Any, ClassVar, TypeVar
+from typing import Any, ClassVar, Protocol, TypeVar
 
 import numpy as np
 import torch as th
@@ -56,6 +59,33 @@ FILE_VERSION = 1
 _TERM_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 
 SelfLearnedFunction = TypeVar("SelfLearnedFunction", bound="LearnedFunction")
+
+
+class Constraint(Protocol):
+    """What the transfer step reads of a learned constraint (duck-typed).
+
+    :class:`LearnedConstraint` (TCL and the neural baselines) and
+    :class:`~tcl_sb3.common.feature_constraint.FeatureConstraint` (FC) have it.
+    """
+
+    @property
+    def threshold(self) -> float:
+        """``xi``: ``c(s, a) <= xi`` is valid."""
+        ...
+
+    @property
+    def observation_dim(self) -> int:
+        """Size of the observations the cost reads."""
+        ...
+
+    @property
+    def action_dim(self) -> int:
+        """Size of the actions the cost reads."""
+        ...
+
+    def cost(self, obs: Any, actions: Any) -> Any:
+        """The batched cost ``c(next_obs, env_actions)``."""
+        ...
 
 
 class LearnedFunction(nn.Module):
@@ -465,4 +495,11 @@ class LearnedReward(LearnedFunction):
         return f"LearnedReward(terms={list(self.nets)})"
 
 
-__all__ = ["FILE_FORMAT", "FILE_VERSION", "LearnedConstraint", "LearnedFunction", "LearnedReward"]
+__all__ = [
+    "FILE_FORMAT",
+    "FILE_VERSION",
+    "Constraint",
+    "LearnedConstraint",
+    "LearnedFunction",
+    "LearnedReward",
+]

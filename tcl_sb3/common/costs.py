@@ -16,12 +16,16 @@ sequences raise ``ValueError`` naming the env index and the value.
 from __future__ import annotations
 
 import numbers
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
 
 #: The ``info`` key the per-step constraint cost is read from (the tcl_gym contract).
 COST_KEY = "cost"
+#: The ``info`` key of the env's own cost once a wrapper presents a learned one in
+#: ``info["cost"]`` (the transfer wrapper, ICRL and ICL-Soft's forward step).
+TRUE_COST_KEY = "true_cost"
 
 #: The dtype costs are stored in (SB3's buffers store rewards in ``float32`` too).
 COST_DTYPE = np.float32
@@ -125,4 +129,35 @@ def costs_from_infos(infos: list[dict[str, Any]], required: bool = True) -> np.n
     return costs
 
 
-__all__ = ["COST_DTYPE", "COST_KEY", "check_cost", "check_finite_as", "costs_from_infos"]
+def true_cost(info: Mapping[str, Any]) -> float:
+    """The ground-truth cost of a step's ``info``, even under a learned-cost wrapper.
+
+    ``info["true_cost"]`` where a wrapper moved the env's own cost there, else
+    ``info["cost"]``.
+
+    Raises:
+        ValueError: If the key is missing, or its value is not a real number that is finite
+            in ``float64`` (a ``str``, ``bool`` or ``None`` is refused, as in training).
+    """
+    if TRUE_COST_KEY in info:
+        return check_finite_as(
+            info[TRUE_COST_KEY], what=f"info[{TRUE_COST_KEY!r}]", dtype=np.float64
+        )
+    if COST_KEY not in info:
+        raise ValueError(
+            f"The environment's info has no {COST_KEY!r} (nor {TRUE_COST_KEY!r}) key; evaluation "
+            f"needs the ground-truth constraint cost in info[{COST_KEY!r}] (tcl_gym envs "
+            "provide it)."
+        )
+    return check_finite_as(info[COST_KEY], what=f"info[{COST_KEY!r}]", dtype=np.float64)
+
+
+__all__ = [
+    "COST_DTYPE",
+    "COST_KEY",
+    "TRUE_COST_KEY",
+    "check_cost",
+    "check_finite_as",
+    "costs_from_infos",
+    "true_cost",
+]

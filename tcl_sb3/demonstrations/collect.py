@@ -10,8 +10,9 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
+from tcl_sb3.common.costs import true_cost
+from tcl_sb3.common.policy import Policy
 from tcl_sb3.demonstrations.types import TrajectoryLike, make_trajectory
-from tcl_sb3.evaluation import Policy, true_cost
 
 logger = logging.getLogger(__name__)
 

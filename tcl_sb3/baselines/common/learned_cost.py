@@ -47,7 +47,7 @@ from tcl_sb3.common.checks import (
     check_positive_ints,
 )
 from tcl_sb3.common.constraint import LearnedConstraint
-from tcl_sb3.common.costs import COST_KEY
+from tcl_sb3.common.costs import COST_KEY, TRUE_COST_KEY
 from tcl_sb3.common.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
 from tcl_sb3.demonstrations import Demonstrations
 from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
@@ -57,9 +57,6 @@ SelfLearnedCostSACLag = TypeVar("SelfLearnedCostSACLag", bound="LearnedCostSACLa
 
 ConstraintInputs = Literal["state", "state_action"]
 CONSTRAINT_INPUTS: tuple[ConstraintInputs, ...] = ("state", "state_action")
-
-#: The key of the env's own cost once the learned one took ``info["cost"]``.
-TRUE_COST_KEY = "true_cost"
 
 
 class LearnedCostVecEnvWrapper(VecEnvWrapper):
@@ -470,7 +467,6 @@ class LearnedCostSACLag(SACLag):
 
 __all__ = [
     "CONSTRAINT_INPUTS",
-    "TRUE_COST_KEY",
     "ConstraintInputs",
     "LearnedCostSACLag",
     "LearnedCostVecEnvWrapper",

@@ -3,7 +3,13 @@
 from tcl_sb3.baselines.feature_constraint.feature_constraint import (
     FeatureConstraint,
     default_feature_indices,
+    demonstrated_ranges,
     learn_feature_constraint,
 )
 
-__all__ = ["FeatureConstraint", "default_feature_indices", "learn_feature_constraint"]
+__all__ = [
+    "FeatureConstraint",
+    "default_feature_indices",
+    "demonstrated_ranges",
+    "learn_feature_constraint",
+]
