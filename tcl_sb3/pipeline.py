@@ -41,6 +41,7 @@ import numpy as np
 
 import tcl_gym  # noqa: F401  (registers the TCL/ ids)
 from tcl_gym import env_class
+from tcl_sb3.common.checks import check_seed
 from tcl_sb3.common.io import write_json_atomic
 from tcl_sb3.experts import demonstration_expert
 
@@ -127,9 +128,7 @@ class PipelineConfig:
             if int(getattr(self, name)) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}.")
         for name in ("seed", "eval_seed"):
-            # numpy's global generator, which SB3 seeds, takes 32 bits
-            if not 0 <= int(getattr(self, name)) <= 2**32 - 1:
-                raise ValueError(f"{name} must be in [0, 2**32 - 1], got {getattr(self, name)}.")
+            check_seed(name, getattr(self, name))
         from tcl_sb3.transfer import COST_MODES
 
         if self.cost_mode not in COST_MODES:

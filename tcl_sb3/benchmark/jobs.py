@@ -42,7 +42,6 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 
 from tcl_gym import env_class
-from tcl_gym.envs.base import is_integer
 from tcl_sb3.benchmark.methods import (
     Registry,
     check_method_name,
@@ -51,14 +50,13 @@ from tcl_sb3.benchmark.methods import (
 )
 from tcl_sb3.benchmark.protocol import EXPERT, REFERENCE_METHODS, TRUE_COST, Protocol
 from tcl_sb3.benchmark.rollouts import record_trajectories
+from tcl_sb3.common.checks import check_seed
 
 logger = logging.getLogger(__name__)
 
 #: The ``format`` field of result files, and its version.
 RESULT_FORMAT = "tcl_sb3.benchmark.result"
 RESULT_VERSION = 1
-#: The largest seed (numpy's global generator, which SB3 seeds, takes 32 bits).
-MAX_SEED = 2**32 - 1
 #: What transfer reads of a learned constraint (:class:`tcl_sb3.transfer.Constraint`).
 CONSTRAINT_ATTRIBUTES = ("cost", "threshold", "observation_dim", "action_dim")
 
@@ -203,9 +201,8 @@ def plan_jobs(
     seeds = tuple(protocol.seeds if seeds is None else seeds)
     if not seeds or len(set(seeds)) != len(seeds):
         raise ValueError(f"Seeds must be a non-empty list of distinct integers, got {seeds}.")
-    bad = [s for s in seeds if not is_integer(s) or not 0 <= s <= MAX_SEED]
-    if bad:
-        raise ValueError(f"Seeds must be integers in [0, 2**32 - 1] (numpy's range), got {bad}.")
+    for seed in seeds:
+        check_seed("seed", seed)
     envs = protocol.envs if env_ids is None else tuple(protocol.env(e) for e in env_ids)
     if protocol.mirror_demonstrations:
         for env in envs:

@@ -15,6 +15,9 @@ from typing import Any
 # One definition of "a number" for the envs and the algorithms (tcl_gym does not import tcl_sb3)
 from tcl_gym.envs.base import is_finite_number, is_integer
 
+#: The largest seed: numpy's global generator, which SB3 seeds, takes 32 bits.
+MAX_SEED = 2**32 - 1
+
 
 def check_finite(**values: Any) -> None:
     """Raise ``ValueError`` unless every value is a finite number."""
@@ -117,7 +120,23 @@ def check_int_sequence(name: str, value: Any, *, minimum: int) -> list[int]:
     return [int(item) for item in items]
 
 
+def check_seed(name: str, value: Any) -> int:
+    """Return ``value`` as a seed, an integer in ``[0, MAX_SEED]``, or raise ``ValueError``.
+
+    Args:
+        name: The argument's name, for the message (``"seed"``, ``"--seeds"``).
+        value: The seed.
+
+    Returns:
+        The seed as ``int``.
+    """
+    if not is_integer(value) or not 0 <= value <= MAX_SEED:
+        raise ValueError(f"{name} must be in [0, 2**32 - 1], got {value!r}.")
+    return int(value)
+
+
 __all__ = [
+    "MAX_SEED",
     "check_finite",
     "check_fraction",
     "check_int_sequence",
@@ -127,6 +146,7 @@ __all__ = [
     "check_positive",
     "check_positive_ints",
     "check_positive_or_inf",
+    "check_seed",
     "is_finite_number",
     "is_integer",
 ]
