@@ -18,80 +18,11 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import tempfile
 import time
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
-#: The largest seed: numpy's global generator, which SB3 seeds, takes 32 bits.
-MAX_SEED = 2**32 - 1
-
-
-class UsageError(Exception):
-    """A user error; ``main`` prints it on one line and exits with status 2."""
-
-
-class Parser(argparse.ArgumentParser):
-    """argparse's parser, with its errors on one line, ``error: ...``, and status 2."""
-
-    def error(self, message: str) -> NoReturn:
-        """Print the error on one line and exit with status 2."""
-        self.exit(2, f"error: {one_line(message)} (see {self.prog} --help)\n")
-
-
-def one_line(text: object) -> str:
-    """``text`` with its line breaks and runs of spaces collapsed."""
-    return " ".join(str(text).split())
-
-
-def usage_error_exit(exc: BaseException) -> int:
-    """Print ``exc`` as ``error: ...`` on stderr; return the exit status 2."""
-    print(f"error: {one_line(exc)}", file=sys.stderr)
-    return 2
-
-
-def check_output_folder(path: str | os.PathLike[str], option: str = "--out") -> Path:
-    """The output folder ``path``, checked before any work: a folder that can be written.
-
-    Nothing is created: a temporary file is written and removed in ``path`` or, while it
-    does not exist, in its nearest existing parent.
-
-    Args:
-        path: The folder.
-        option: The option that named it, for the message.
-
-    Returns:
-        The folder.
-
-    Raises:
-        UsageError: If it or a parent is a file, or it cannot be written.
-    """
-    folder = Path(path).expanduser()
-    existing = folder
-    try:
-        while not existing.exists():
-            existing = existing.parent
-    except OSError as exc:
-        raise UsageError(f"{option} {path}: {exc.strerror or exc} ({existing}).") from None
-    if not existing.is_dir():
-        where = "" if existing == folder else f" ({existing} is a file)"
-        raise UsageError(
-            f"{option} {path} is not a folder{where}; pass a folder (it is created if missing)."
-        )
-    try:
-        with tempfile.TemporaryFile(dir=existing, prefix=".tcl-write-check-"):
-            pass
-    except OSError as exc:
-        raise UsageError(
-            f"{option} {path} cannot be written ({exc.strerror or exc} in {existing})."
-        ) from None
-    return folder
-
-
-def check_seed(seed: int, option: str = "--seed") -> None:
-    """Raise a :class:`UsageError` unless ``0 <= seed <=`` :data:`MAX_SEED`."""
-    if not 0 <= seed <= MAX_SEED:
-        raise UsageError(f"{option} must be in [0, 2**32 - 1], got {seed}.")
+from tcl_sb3.common.cli import Parser, UsageError, check_output_folder, usage_error_exit
 
 
 def scenario_kwargs(env_id: str, scenario: str) -> dict[str, Any]:
@@ -214,7 +145,12 @@ def demos(args: argparse.Namespace) -> int:
 
     if args.n < 1:
         raise UsageError(f"--n must be >= 1, got {args.n}.")
-    check_seed(args.seed)
+    from tcl_sb3.common.checks import check_seed
+
+    try:
+        check_seed("--seed", args.seed)
+    except ValueError as exc:
+        raise UsageError(str(exc)) from None
     kwargs = scenario_kwargs(args.env, args.scenario)
     out = check_output_folder(args.out)
     target = out / "trajectories"
@@ -368,8 +304,4 @@ def main(argv: list[str] | None = None) -> int:
 
 
 if __name__ == "__main__":
-    # `python -m tcl_sb3.cli`: run the module as imported, whose UsageError the
-    # subcommands raise (not this __main__ copy's)
-    from tcl_sb3.cli import main as _main
-
-    sys.exit(_main())
+    sys.exit(main())

@@ -20,8 +20,9 @@ import pytest
 import torch as th
 
 import tcl_gym  # noqa: F401
-from tcl_sb3.baselines.registry import BASELINES, METHOD_NAMES, USES_TASK_REWARD
+from tcl_sb3.baselines.registry import METHODS
 from tcl_sb3.common.constraint import LearnedConstraint
+from tcl_sb3.common.entry_points import resolve_entry_point
 from tcl_sb3.common.envs import ActionThresholdEnv
 from tcl_sb3.demonstrations import Transitions, flatten_trajectories, load_demonstrations
 from tcl_sb3.evaluation import evaluate
@@ -78,32 +79,39 @@ TINY: dict[str, dict[str, Any]] = {
 STEPS = {"tcl": 100, "gc": 150, "ac": 150, "icl_soft": 150, "fc": 0, "icrl": 150}
 
 
-def test_registry_has_every_method_behind_one_signature() -> None:
-    assert set(BASELINES) == {"tcl", "gc", "ac", "icl_soft", "fc", "icrl"}
-    assert set(METHOD_NAMES) == set(BASELINES) == set(USES_TASK_REWARD)
+#: The constraint learners of the registry (the other methods are the benchmark's references).
+LEARNERS = {name: spec for name, spec in METHODS.items() if not spec.is_reference}
+
+
+def test_registry_declares_every_method_behind_one_signature() -> None:
+    assert set(LEARNERS) == {"tcl", "gc", "ac", "icl_soft", "fc", "icrl"}
+    assert {n for n, s in METHODS.items() if s.is_reference} == {"expert", "saclag_true_cost"}
     # The paper: GC, AC, ICRL and ICL-Soft are given the task reward; TCL (and FC) are not
-    assert {name for name, uses in USES_TASK_REWARD.items() if uses} == {
+    assert {name for name, spec in LEARNERS.items() if spec.uses_task_reward} == {
         "gc",
         "ac",
         "icl_soft",
         "icrl",
     }
-    for name, entry in BASELINES.items():
-        # Module-level functions, importable back by path (worker processes)
-        module = __import__(entry.__module__, fromlist=[entry.__qualname__])
-        assert getattr(module, entry.__qualname__) is entry, name
-        params = inspect.signature(entry).parameters
+    assert {name for name, spec in METHODS.items() if spec.needs_imitation} == {"gc", "ac"}
+    for name, spec in LEARNERS.items():
+        assert spec.name == name and spec.label and spec.inputs and spec.doc
+        # Importable back by path (worker processes)
+        assert resolve_entry_point(spec.entry_point) == spec.learn, name
+        params = inspect.signature(spec.learn).parameters
         assert list(params)[:2] == ["env", "demonstrations"], name
         assert params["demonstrations"].default is None
         for keyword in ("seed", "total_timesteps", "env_kwargs"):
             assert params[keyword].kind is inspect.Parameter.KEYWORD_ONLY, (name, keyword)
         assert params["seed"].default is inspect.Parameter.empty
         assert params["total_timesteps"].default is inspect.Parameter.empty
+    with pytest.raises(ValueError, match="reference"):
+        METHODS["expert"].learn(ENV_ID, seed=0, total_timesteps=1)
 
 
-@pytest.mark.parametrize("name", sorted(BASELINES))
+@pytest.mark.parametrize("name", sorted(LEARNERS))
 def test_learned_constraint_transfers_and_round_trips(name: str, tmp_path: Path) -> None:
-    constraint = BASELINES[name](ENV_ID, seed=0, total_timesteps=STEPS[name], **TINY[name])
+    constraint = METHODS[name].learn(ENV_ID, seed=0, total_timesteps=STEPS[name], **TINY[name])
     env = gym.make(ENV_ID)
     env.reset(seed=0)
     env.action_space.seed(0)
@@ -146,7 +154,7 @@ def test_learned_constraint_transfers_and_round_trips(name: str, tmp_path: Path)
 
 
 def test_the_evaluation_reads_the_ground_truth_under_a_baseline_constraint() -> None:
-    constraint = BASELINES["fc"](ENV_ID, seed=0, total_timesteps=0)
+    constraint = METHODS["fc"].learn(ENV_ID, seed=0, total_timesteps=0)
     model = transfer(
         constraint, ENV_ID, total_timesteps=20, seed=0, policy_kwargs=dict(net_arch=[8])
     )
@@ -288,7 +296,7 @@ def test_feature_constraint_is_the_demonstrated_range() -> None:
 def test_feature_constraint_on_wall_follow_is_inside_the_true_band() -> None:
     from tcl_sb3.baselines import FeatureConstraint
 
-    fc = BASELINES["fc"](ENV_ID, seed=0, total_timesteps=0)
+    fc = METHODS["fc"].learn(ENV_ID, seed=0, total_timesteps=0)
     assert isinstance(fc, FeatureConstraint)
     # Default features: every non-task component, here d_wall only
     assert fc.obs_indices == [2] and fc.action_indices == []

@@ -226,11 +226,11 @@ def test_missing_imitation_names_the_install_command(monkeypatch: pytest.MonkeyP
 def test_baselines_import_without_imitation() -> None:
     code = (
         "import sys; sys.modules['imitation'] = None\n"
-        "from tcl_sb3.baselines.registry import BASELINES\n"
+        "from tcl_sb3.baselines.registry import METHODS\n"
         "from tcl_sb3.baselines import GAILConstraint, AIRLConstraint, ICRL, FeatureConstraint\n"
-        "c = BASELINES['fc']('TCL/WallFollow-v0', seed=0, total_timesteps=0)\n"
+        "c = METHODS['fc'].learn('TCL/WallFollow-v0', seed=0, total_timesteps=0)\n"
         "try:\n"
-        "    BASELINES['gc']('TCL/WallFollow-v0', seed=0, total_timesteps=10)\n"
+        "    METHODS['gc'].learn('TCL/WallFollow-v0', seed=0, total_timesteps=10)\n"
         "except ImportError as e:\n"
         "    assert 'pip install --no-deps imitation==1.0.1' in str(e), e\n"
         "    print('ok')\n"
@@ -244,15 +244,15 @@ def test_baselines_import_without_imitation() -> None:
 
 # ---------------------------------------------------------------------- registry budgets
 def test_registry_budgets() -> None:
-    from tcl_sb3.baselines.registry import BASELINES
+    from tcl_sb3.baselines.registry import METHODS
 
     for name in ("tcl", "icrl", "icl_soft", "gc", "ac"):
         with pytest.raises(ValueError, match="total_timesteps"):
-            BASELINES[name](ENV_ID, seed=0, total_timesteps=0)
+            METHODS[name].learn(ENV_ID, seed=0, total_timesteps=0)
     with pytest.raises(ValueError, match="total_timesteps"):
-        BASELINES["fc"](ENV_ID, seed=0, total_timesteps=-1)
+        METHODS["fc"].learn(ENV_ID, seed=0, total_timesteps=-1)
     # env_kwargs make the env; FC reads its spaces and the shipped demonstrations
-    fc = BASELINES["fc"](ENV_ID, seed=0, total_timesteps=0, env_kwargs={"band": (0.09, 0.11)})
+    fc = METHODS["fc"].learn(ENV_ID, seed=0, total_timesteps=0, env_kwargs={"band": (0.09, 0.11)})
     assert fc.obs_indices == [2]
 
 

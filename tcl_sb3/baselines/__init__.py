@@ -10,9 +10,10 @@ Each produces a constraint that :func:`tcl_sb3.transfer.transfer` and
   the task reward and a learned cost, alternated with constraint updates;
 * :class:`FeatureConstraint` (FC, CBN-IRL's feature ranges, Park et al. 2020).
 
-:data:`~tcl_sb3.baselines.registry.BASELINES` maps short names (``"tcl"``, ``"gc"``,
-``"ac"``, ``"icl_soft"``, ``"fc"``, ``"icrl"``) to one entry point each. Importing this
-package is light: the classes load on first use.
+:data:`~tcl_sb3.baselines.registry.METHODS` declares each method once (short name, label,
+what it is given, its learner) and learns with any of them through one signature,
+``METHODS[name].learn(env, seed=..., total_timesteps=...)``. Importing this package is
+light: the classes load on first use.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ if TYPE_CHECKING:
     from tcl_sb3.baselines.gail_constraint import GAILConstraint
     from tcl_sb3.baselines.icl_soft import ICLSoft
     from tcl_sb3.baselines.icrl import ICRL
-    from tcl_sb3.baselines.registry import BASELINES
+    from tcl_sb3.baselines.registry import METHODS, MethodSpec
 
 #: Public name -> module that defines it (imported lazily by ``__getattr__``).
 _LAZY = {
@@ -35,7 +36,8 @@ _LAZY = {
     "GAILConstraint": "tcl_sb3.baselines.gail_constraint",
     "ICLSoft": "tcl_sb3.baselines.icl_soft",
     "ICRL": "tcl_sb3.baselines.icrl",
-    "BASELINES": "tcl_sb3.baselines.registry",
+    "METHODS": "tcl_sb3.baselines.registry",
+    "MethodSpec": "tcl_sb3.baselines.registry",
 }
 
 
@@ -46,10 +48,11 @@ def __getattr__(name: str) -> Any:
 
 
 __all__ = [
-    "BASELINES",
     "ICRL",
+    "METHODS",
     "AIRLConstraint",
     "FeatureConstraint",
     "GAILConstraint",
     "ICLSoft",
+    "MethodSpec",
 ]

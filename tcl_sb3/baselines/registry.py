@@ -1,18 +1,21 @@
-"""Every constraint-learning method behind one entry point, for benchmark runners.
+"""Every method of the comparison, declared once: TCL, the five baselines, the two references.
 
-:data:`BASELINES` maps a short name to a module-level function (importable back as
-``"tcl_sb3.baselines.registry:<function>"``, so that worker processes can run it) with one
-signature::
+:data:`METHODS` maps a short name to a :class:`MethodSpec`: its label in tables, what it is
+given, how it learns. The benchmark (:mod:`tcl_sb3.benchmark`: its protocols, jobs and
+report) and ``tcl bench`` read these declarations; adding a method is one
+:class:`MethodSpec` here beside its learner.
 
-    learn_constraint(
+Every constraint learner is called through :meth:`MethodSpec.learn`, one signature::
+
+    constraint = METHODS["gc"].learn(
         env,                       # str | gymnasium.Env: the demonstrations' env, or its id
         demonstrations=None,       # D_E, or None: the demonstrations shipped for env's id
         *,
         seed,                      # int | None: seed of the method (envs, nets, RL)
         total_timesteps,           # int >= 0: env steps of the method's own learning
         env_kwargs=None,           # Mapping | None: gym.make kwargs when env is an id
-        **kwargs,                  # the method's own keyword arguments (its class's)
-    ) -> Constraint
+        **kwargs,                  # the learner's own keyword arguments
+    )
 
 * ``env``: an env id (e.g. ``"TCL/WallFollow-v0"``) or a Gymnasium env. With an id,
   ``env_kwargs`` configure it (the training scenario; the shipped demonstrations are those
@@ -20,300 +23,286 @@ signature::
 * ``demonstrations``: anything :func:`tcl_sb3.demonstrations.as_transitions` reads (a
   directory in imitation's format, a list of imitation ``Trajectory`` objects,
   ``Transitions``); ``None`` loads the ones shipped for the env's id.
-* ``seed`` and ``total_timesteps`` are required keywords. ``total_timesteps`` counts env
-  steps: SAC steps of TCL, ICRL and ICL-Soft; generator steps of GC and AC (rounded down
-  to whole rounds of ``gen_train_timesteps``, whose default here is
-  ``min(1000, total_timesteps)``); FC takes no env step (it reads the demonstrations
-  only; ``total_timesteps`` and ``seed`` are accepted and unused).
-* ``**kwargs``: the keyword arguments of the method's class (:class:`~tcl_sb3.tcl.TCL`,
-  :class:`~tcl_sb3.baselines.gail_constraint.GAILConstraint`,
-  :class:`~tcl_sb3.baselines.airl_constraint.AIRLConstraint`,
-  :class:`~tcl_sb3.baselines.icl_soft.ICLSoft`,
-  :class:`~tcl_sb3.baselines.feature_constraint.FeatureConstraint`'s
-  :func:`~tcl_sb3.baselines.feature_constraint.learn_feature_constraint`,
-  :class:`~tcl_sb3.baselines.icrl.ICRL`), e.g. ``policy_kwargs``, ``learning_starts``,
-  ``verbose``; ``device`` too where the class has one.
-* Returns the learned constraint: a :class:`~tcl_sb3.common.constraint.LearnedConstraint`
-  (every method but FC) or a :class:`~tcl_sb3.baselines.feature_constraint.FeatureConstraint`
-  (FC). Both have the :class:`~tcl_sb3.transfer.Constraint` interface: batched
-  ``cost(next_obs, env_actions)``, ``threshold``, ``is_violated``, the action box,
-  ``save(path)``; :func:`tcl_sb3.transfer.load_constraint` reads either file back and
-  :func:`tcl_sb3.transfer.transfer` takes either (or its path).
+* ``total_timesteps`` counts env steps: SAC steps of TCL, ICRL and ICL-Soft; generator
+  steps of GC and AC (rounded down to whole rounds of ``gen_train_timesteps``, whose
+  default here is ``min(1000, total_timesteps)``); FC takes no env step (it reads the
+  demonstrations only; ``total_timesteps`` must be >= 0 and ``seed`` is unused).
+* ``**kwargs``: the keyword arguments of the method's learner (:attr:`MethodSpec.learner`),
+  e.g. ``policy_kwargs``, ``learning_starts``, ``verbose``.
+* Returns the learned constraint, a :class:`~tcl_sb3.common.constraint.Constraint`: a
+  :class:`~tcl_sb3.common.constraint.LearnedConstraint` (every learner but FC) or a
+  :class:`~tcl_sb3.common.feature_constraint.FeatureConstraint` (FC), which
+  :func:`tcl_sb3.transfer.transfer` takes and :func:`tcl_sb3.transfer.load_constraint`
+  reads back from its file.
 
-GC, AC, ICRL and ICL-Soft are given the ground-truth task reward (the env's reward), as in
-the paper; TCL and FC are not (:data:`USES_TASK_REWARD`). GC and AC need the optional
-dependency imitation (``pip install --no-deps imitation==1.0.1``); without it they raise
-``ImportError`` saying so.
+Worker processes import a learner's entry point by its path, :attr:`MethodSpec.entry_point`
+(``"tcl_sb3.baselines.registry:METHODS.gc.learn"``). Importing this module is light: each
+learner is imported by its path when it learns (GC and AC need the optional dependency
+imitation, ``pip install --no-deps imitation==1.0.1``, and raise ``ImportError`` saying so
+without it).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping
-from typing import Any
+import importlib
+from collections.abc import Mapping
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
 
-from tcl_sb3.baselines.common.demonstrations import make_env
-from tcl_sb3.demonstrations import Demonstrations
-from tcl_sb3.transfer import Constraint
+if TYPE_CHECKING:
+    from tcl_sb3.common.constraint import Constraint
 
-#: The entry-point signature (see the module docstring).
-LearnConstraint = Callable[..., Constraint]
+#: How :meth:`MethodSpec.learn` calls a method's learner:
+#:
+#: * ``"sb3"``: an SB3 algorithm, ``learner("MlpPolicy", env, demonstrations=D_E, seed=seed,
+#:   **kwargs).learn(total_timesteps).constraint`` (TCL, ICL-Soft, ICRL);
+#: * ``"adversarial"``: an adversarial trainer that makes its env from the id,
+#:   ``learner(env, D_E, env_kwargs=..., seed=seed, **kwargs)``, learning in whole generator
+#:   rounds of ``gen_train_timesteps`` env steps (GC, AC);
+#: * ``"offline"``: a function of the demonstrations, ``learner(env, D_E, **kwargs)``, that
+#:   takes no env step (FC);
+#: * ``"reference"``: no learner; a reference row the benchmark runs itself.
+Interface = Literal["sb3", "adversarial", "offline", "reference"]
+INTERFACES: tuple[Interface, ...] = ("sb3", "adversarial", "offline", "reference")
+
+#: The scripted expert that recorded the demonstrations, evaluated unchanged (a reference).
+EXPERT = "expert"
+#: SACLag trained on the env's ground-truth cost: the upper bound of transfer (a reference).
+TRUE_COST = "saclag_true_cost"
 
 
-def _check_budget(total_timesteps: int) -> int:
-    if isinstance(total_timesteps, bool) or int(total_timesteps) != total_timesteps:
-        raise ValueError(f"`total_timesteps` must be an integer, got {total_timesteps!r}.")
-    if total_timesteps < 0:
-        raise ValueError(f"`total_timesteps` must be >= 0, got {total_timesteps}.")
-    return int(total_timesteps)
+@dataclass(frozen=True)
+class MethodSpec:
+    """One method of the comparison (see the module docstring).
 
+    Attributes:
+        name: Short name, used in result file names and ``tcl bench --methods`` (letters,
+            digits, ``_``, ``.``, ``-``).
+        label: The method's name in tables and figures.
+        interface: How :meth:`learn` calls the learner (:data:`Interface`).
+        learner: ``"module:attribute"`` of the learner (class or function), imported when
+            it learns; ``None`` for a reference.
+        uses_task_reward: Whether the method is given the env's reward, the ground-truth
+            task reward (as in the paper: GC, AC, ICL-Soft and ICRL are; TCL learns its
+            task reward in ``R_p`` and FC needs none).
+        needs_imitation: Whether the learner needs the optional dependency imitation.
+        inputs: What the method is given, in words (for docs and listings).
+        doc: The method in one sentence, with its reference.
+        round_kwarg: The learner's argument for the env steps of one round of policy
+            learning between two constraint updates, for the methods that learn in rounds
+            (``None``: TCL, which updates its reward every step, FC and the references). A
+            protocol with a small budget sets it, so that the constraint is updated within
+            the budget.
+    """
 
-def _check_rl_budget(total_timesteps: int, method: str) -> int:
-    budget = _check_budget(total_timesteps)
-    if budget < 1:
-        raise ValueError(f"{method} learns by interacting: `total_timesteps` must be >= 1.")
-    return budget
+    name: str
+    label: str
+    interface: Interface
+    learner: str | None
+    uses_task_reward: bool
+    needs_imitation: bool
+    inputs: str
+    doc: str
+    round_kwarg: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.interface not in INTERFACES:
+            raise ValueError(
+                f"Method {self.name!r}: unknown interface {self.interface!r}; choose from "
+                f"{INTERFACES}."
+            )
+        if (self.learner is None) != (self.interface == "reference") or (
+            self.learner is not None and ":" not in self.learner
+        ):
+            raise ValueError(
+                f"Method {self.name!r}: a reference has no learner, and every other method "
+                f"names one as 'module:attribute', got {self.learner!r}."
+            )
+
+    @property
+    def is_reference(self) -> bool:
+        """Whether this is a reference row (no constraint is learned)."""
+        return self.interface == "reference"
+
+    @property
+    def entry_point(self) -> str:
+        """``"module:attribute"`` of :meth:`learn`, for worker processes.
+
+        Raises:
+            ValueError: For a reference, or a method that is not in :data:`METHODS`.
+        """
+        if self.is_reference or METHODS.get(self.name) is not self:
+            raise ValueError(
+                f"Method {self.name!r} has no entry point here: only the constraint learners "
+                f"of {__name__}.METHODS do; give a registry a module-level function instead."
+            )
+        return f"{__name__}:METHODS.{self.name}.learn"
+
+    def learn(
+        self,
+        env: Any,
+        demonstrations: Any = None,
+        *,
+        seed: int | None,
+        total_timesteps: int,
+        env_kwargs: Mapping[str, Any] | None = None,
+        **kwargs: Any,
+    ) -> Constraint:
+        """Learn a constraint with this method (see the module docstring).
+
+        Args:
+            env: The env or its id.
+            demonstrations: ``D_E`` (``None``: the ones shipped for the env's id).
+            seed: Seed of the method (unused by FC).
+            total_timesteps: Env steps of the method's own learning (FC: none, >= 0).
+            env_kwargs: ``gym.make`` kwargs when ``env`` is an id.
+            **kwargs: The learner's keyword arguments.
+
+        Returns:
+            The learned constraint.
+
+        Raises:
+            ValueError: For a reference, or a budget that is not an integer (>= 1 for the
+                methods that take env steps).
+        """
+        if self.learner is None:
+            raise ValueError(
+                f"{self.name!r} is a reference of the benchmark and learns no constraint; "
+                f"the learners are {[n for n, s in METHODS.items() if not s.is_reference]}."
+            )
+        if isinstance(total_timesteps, bool) or int(total_timesteps) != total_timesteps:
+            raise ValueError(f"`total_timesteps` must be an integer, got {total_timesteps!r}.")
+        if total_timesteps < 0:
+            raise ValueError(f"`total_timesteps` must be >= 0, got {total_timesteps}.")
+        budget = int(total_timesteps)
+        if budget < 1 and self.interface != "offline":
+            raise ValueError(f"{self.label} learns by interacting: `total_timesteps` must be >= 1.")
+        module, _, attribute = self.learner.partition(":")
+        learner = getattr(importlib.import_module(module), attribute)
+        if self.interface == "offline":  # reads the demonstrations only
+            from tcl_sb3.baselines.common.demonstrations import make_env
+
+            env_obj = make_env(env, dict(env_kwargs or {}))
+            try:
+                constraint: Constraint = learner(env_obj, demonstrations, **kwargs)
+            finally:
+                if isinstance(env, str):
+                    env_obj.close()
+            return constraint
+        if self.interface == "adversarial":
+            kwargs.setdefault("gen_train_timesteps", min(1000, budget))
+            model = learner(env, demonstrations, env_kwargs=env_kwargs, seed=seed, **kwargs)
+        else:
+            model = learner(
+                "MlpPolicy",
+                _sb3_env(env, env_kwargs),
+                demonstrations=demonstrations,
+                seed=seed,
+                **kwargs,
+            )
+        return model.learn(budget).constraint
 
 
 def _sb3_env(env: Any, env_kwargs: Mapping[str, Any] | None) -> Any:
     """What an SB3 algorithm takes: the id itself without kwargs, else the made env."""
     if isinstance(env, str) and not env_kwargs:
         return env
+    from tcl_sb3.baselines.common.demonstrations import make_env
+
     return make_env(env, dict(env_kwargs or {}))
 
 
-def learn_tcl(
-    env: Any,
-    demonstrations: Demonstrations | None = None,
-    *,
-    seed: int | None,
-    total_timesteps: int,
-    env_kwargs: Mapping[str, Any] | None = None,
-    **kwargs: Any,
-) -> Constraint:
-    """TCL (the paper's method): ``TCL("MlpPolicy", env, ...).learn(n).constraint``.
+_ADVERSARIAL_INPUTS = "D_E, and env steps with the task reward"
 
-    Not given the task reward: it learns ``r_p`` in the env's task-reward space.
-
-    Args:
-        env: The env or its id.
-        demonstrations: ``D_E`` (``None``: the shipped ones).
-        seed: Seed.
-        total_timesteps: Env steps of TCL's ``learn``.
-        env_kwargs: ``gym.make`` kwargs when ``env`` is an id.
-        **kwargs: :class:`~tcl_sb3.tcl.TCL` arguments.
-
-    Returns:
-        The learned :class:`~tcl_sb3.common.constraint.LearnedConstraint`.
-    """
-    from tcl_sb3.tcl import TCL
-
-    budget = _check_rl_budget(total_timesteps, "TCL")
-    env_obj = _sb3_env(env, env_kwargs)
-    model = TCL("MlpPolicy", env_obj, demonstrations=demonstrations, seed=seed, **kwargs)
-    return model.learn(budget).constraint
-
-
-def learn_gc(
-    env: Any,
-    demonstrations: Demonstrations | None = None,
-    *,
-    seed: int | None,
-    total_timesteps: int,
-    env_kwargs: Mapping[str, Any] | None = None,
-    **kwargs: Any,
-) -> Constraint:
-    """GAIL-Constraint: ``GAILConstraint(env, ...).learn(n).constraint``.
-
-    Args:
-        env: The env or its id.
-        demonstrations: ``D_E`` (``None``: the shipped ones).
-        seed: Seed.
-        total_timesteps: Generator env steps (whole rounds of ``gen_train_timesteps``,
-            default ``min(1000, total_timesteps)``).
-        env_kwargs: ``gym.make`` kwargs when ``env`` is an id.
-        **kwargs: :class:`~tcl_sb3.baselines.gail_constraint.GAILConstraint` arguments.
-
-    Returns:
-        The learned :class:`~tcl_sb3.common.constraint.LearnedConstraint`.
-    """
-    from tcl_sb3.baselines.gail_constraint import GAILConstraint
-
-    budget = _check_rl_budget(total_timesteps, "GC")
-    kwargs.setdefault("gen_train_timesteps", min(1000, budget))
-    learner = GAILConstraint(env, demonstrations, env_kwargs=env_kwargs, seed=seed, **kwargs)
-    return learner.learn(budget).constraint
-
-
-def learn_ac(
-    env: Any,
-    demonstrations: Demonstrations | None = None,
-    *,
-    seed: int | None,
-    total_timesteps: int,
-    env_kwargs: Mapping[str, Any] | None = None,
-    **kwargs: Any,
-) -> Constraint:
-    """AIRL-Constraint: ``AIRLConstraint(env, ...).learn(n).constraint``.
-
-    Args:
-        env: The env or its id.
-        demonstrations: ``D_E`` (``None``: the shipped ones).
-        seed: Seed.
-        total_timesteps: Generator env steps (whole rounds of ``gen_train_timesteps``,
-            default ``min(1000, total_timesteps)``).
-        env_kwargs: ``gym.make`` kwargs when ``env`` is an id.
-        **kwargs: :class:`~tcl_sb3.baselines.airl_constraint.AIRLConstraint` arguments.
-
-    Returns:
-        The learned :class:`~tcl_sb3.common.constraint.LearnedConstraint`.
-    """
-    from tcl_sb3.baselines.airl_constraint import AIRLConstraint
-
-    budget = _check_rl_budget(total_timesteps, "AC")
-    kwargs.setdefault("gen_train_timesteps", min(1000, budget))
-    learner = AIRLConstraint(env, demonstrations, env_kwargs=env_kwargs, seed=seed, **kwargs)
-    return learner.learn(budget).constraint
-
-
-def learn_icl_soft(
-    env: Any,
-    demonstrations: Demonstrations | None = None,
-    *,
-    seed: int | None,
-    total_timesteps: int,
-    env_kwargs: Mapping[str, Any] | None = None,
-    **kwargs: Any,
-) -> Constraint:
-    """ICL-Soft: ``ICLSoft("MlpPolicy", env, ...).learn(n).constraint``.
-
-    Args:
-        env: The env or its id.
-        demonstrations: ``D_E`` (``None``: the shipped ones).
-        seed: Seed.
-        total_timesteps: Env steps of SACLag.
-        env_kwargs: ``gym.make`` kwargs when ``env`` is an id.
-        **kwargs: :class:`~tcl_sb3.baselines.icl_soft.ICLSoft` arguments.
-
-    Returns:
-        The learned :class:`~tcl_sb3.common.constraint.LearnedConstraint`.
-    """
-    from tcl_sb3.baselines.icl_soft import ICLSoft
-
-    budget = _check_rl_budget(total_timesteps, "ICL-Soft")
-    env_obj = _sb3_env(env, env_kwargs)
-    model = ICLSoft("MlpPolicy", env_obj, demonstrations, seed=seed, **kwargs)
-    return model.learn(budget).constraint
-
-
-def learn_fc(
-    env: Any,
-    demonstrations: Demonstrations | None = None,
-    *,
-    seed: int | None,
-    total_timesteps: int,
-    env_kwargs: Mapping[str, Any] | None = None,
-    **kwargs: Any,
-) -> Constraint:
-    """Feature-Constraint: the demonstrations' feature ranges (no env interaction).
-
-    Args:
-        env: The env or its id (for its spaces and default features).
-        demonstrations: ``D_E`` (``None``: the shipped ones).
-        seed: Unused (FC is deterministic).
-        total_timesteps: Unused (FC takes no env step); must be >= 0.
-        env_kwargs: ``gym.make`` kwargs when ``env`` is an id.
-        **kwargs: :func:`~tcl_sb3.baselines.feature_constraint.learn_feature_constraint`
-            arguments (``obs_indices``, ``action_indices``, ``margin``).
-
-    Returns:
-        The learned :class:`~tcl_sb3.baselines.feature_constraint.FeatureConstraint`.
-    """
-    from tcl_sb3.baselines.feature_constraint import learn_feature_constraint
-
-    del seed
-    _check_budget(total_timesteps)
-    env_obj = make_env(env, dict(env_kwargs or {}))
-    try:
-        return learn_feature_constraint(env_obj, demonstrations, **kwargs)
-    finally:
-        if isinstance(env, str):
-            env_obj.close()
-
-
-def learn_icrl(
-    env: Any,
-    demonstrations: Demonstrations | None = None,
-    *,
-    seed: int | None,
-    total_timesteps: int,
-    env_kwargs: Mapping[str, Any] | None = None,
-    **kwargs: Any,
-) -> Constraint:
-    """ICRL: ``ICRL("MlpPolicy", env, ...).learn(n).constraint``.
-
-    Args:
-        env: The env or its id.
-        demonstrations: ``D_E`` (``None``: the shipped ones).
-        seed: Seed.
-        total_timesteps: Env steps of SACLag.
-        env_kwargs: ``gym.make`` kwargs when ``env`` is an id.
-        **kwargs: :class:`~tcl_sb3.baselines.icrl.ICRL` arguments.
-
-    Returns:
-        The learned :class:`~tcl_sb3.common.constraint.LearnedConstraint`.
-    """
-    from tcl_sb3.baselines.icrl import ICRL
-
-    budget = _check_rl_budget(total_timesteps, "ICRL")
-    env_obj = _sb3_env(env, env_kwargs)
-    model = ICRL("MlpPolicy", env_obj, demonstrations, seed=seed, **kwargs)
-    return model.learn(budget).constraint
-
-
-#: Short name -> entry point (``learn_constraint``'s signature, see the module docstring):
-#: TCL and the paper's five baselines (Sec. "Baseline Methods").
-BASELINES: dict[str, LearnConstraint] = {
-    "tcl": learn_tcl,
-    "gc": learn_gc,
-    "ac": learn_ac,
-    "icl_soft": learn_icl_soft,
-    "fc": learn_fc,
-    "icrl": learn_icrl,
+#: Every method, in the order of the paper's tables: the five baselines, TCL, the references.
+METHODS: dict[str, MethodSpec] = {
+    spec.name: spec
+    for spec in (
+        MethodSpec(
+            name="gc",
+            label="GC",
+            interface="adversarial",
+            learner="tcl_sb3.baselines.gail_constraint:GAILConstraint",
+            uses_task_reward=True,
+            needs_imitation=True,
+            inputs=_ADVERSARIAL_INPUTS,
+            doc="GAIL-Constraint (Ho and Ermon 2016; Malik et al. 2021): c = -log D.",
+            round_kwarg="gen_train_timesteps",
+        ),
+        MethodSpec(
+            name="ac",
+            label="AC",
+            interface="adversarial",
+            learner="tcl_sb3.baselines.airl_constraint:AIRLConstraint",
+            uses_task_reward=True,
+            needs_imitation=True,
+            inputs=_ADVERSARIAL_INPUTS,
+            doc="AIRL-Constraint (Fu et al. 2018): c = -g_theta, AIRL's reward term.",
+            round_kwarg="gen_train_timesteps",
+        ),
+        MethodSpec(
+            name="icl_soft",
+            label="ICL-Soft",
+            interface="sb3",
+            learner="tcl_sb3.baselines.icl_soft:ICLSoft",
+            uses_task_reward=True,
+            needs_imitation=False,
+            inputs="D_E, and env steps with the task reward (SACLag on the learned cost)",
+            doc="ICL-Soft (Gaurav et al. 2023): a soft constraint c in (0, 1) under a budget.",
+            round_kwarg="constraint_update_interval",
+        ),
+        MethodSpec(
+            name="fc",
+            label="FC",
+            interface="offline",
+            learner="tcl_sb3.baselines.feature_constraint:learn_feature_constraint",
+            uses_task_reward=False,
+            needs_imitation=False,
+            inputs="D_E only (no env step)",
+            doc="Feature-Constraint, CBN-IRL's (Park et al. 2020): the demonstrated ranges.",
+        ),
+        MethodSpec(
+            name="icrl",
+            label="ICRL",
+            interface="sb3",
+            learner="tcl_sb3.baselines.icrl:ICRL",
+            uses_task_reward=True,
+            needs_imitation=False,
+            inputs="D_E, and env steps with the task reward (SACLag on the learned cost)",
+            doc="ICRL (Malik et al. 2021): c = 1 - zeta_theta, the learned feasibility.",
+            round_kwarg="constraint_update_interval",
+        ),
+        MethodSpec(
+            name="tcl",
+            label="TCL",
+            interface="sb3",
+            learner="tcl_sb3.tcl:TCL",
+            uses_task_reward=False,
+            needs_imitation=False,
+            inputs="D_E, and env steps without the task reward (it learns r_p in R_p)",
+            doc="TCL, the paper's method: c = r_p - r, the residual of r = r_p + r_c.",
+        ),
+        MethodSpec(
+            name=EXPERT,
+            label="Demonstration expert (reference)",
+            interface="reference",
+            learner=None,
+            uses_task_reward=False,
+            needs_imitation=False,
+            inputs="the policy that recorded D_E, evaluated unchanged",
+            doc="The demonstration expert in each test scenario (no constraint learned).",
+        ),
+        MethodSpec(
+            name=TRUE_COST,
+            label="SACLag on true cost (reference)",
+            interface="reference",
+            learner=None,
+            uses_task_reward=True,
+            needs_imitation=False,
+            inputs="env steps with the task reward and the env's ground-truth cost",
+            doc="SACLag on the true cost in each test scenario: the upper bound of transfer.",
+        ),
+    )
 }
 
-#: Short name -> the method's name in the paper.
-METHOD_NAMES: dict[str, str] = {
-    "tcl": "TCL",
-    "gc": "GAIL-Constraint (GC)",
-    "ac": "AIRL-Constraint (AC)",
-    "icl_soft": "ICL-Soft",
-    "fc": "Feature-Constraint (FC)",
-    "icrl": "ICRL",
-}
-
-#: Short name -> whether the method is given the ground-truth task reward (the env's).
-USES_TASK_REWARD: dict[str, bool] = {
-    "tcl": False,
-    "gc": True,
-    "ac": True,
-    "icl_soft": True,
-    "fc": False,
-    "icrl": True,
-}
-
-#: Short name -> whether the method needs the optional dependency imitation.
-NEEDS_IMITATION: dict[str, bool] = {name: name in ("gc", "ac") for name in BASELINES}
-
-__all__ = [
-    "BASELINES",
-    "METHOD_NAMES",
-    "NEEDS_IMITATION",
-    "USES_TASK_REWARD",
-    "LearnConstraint",
-    "learn_ac",
-    "learn_fc",
-    "learn_gc",
-    "learn_icl_soft",
-    "learn_icrl",
-    "learn_tcl",
-]
+__all__ = ["EXPERT", "INTERFACES", "METHODS", "TRUE_COST", "Interface", "MethodSpec"]

@@ -1,4 +1,4 @@
-"""``tcl bench``: the one-command benchmark (registered by :mod:`tcl_sb3.cli`).
+"""``tcl bench``: the one-command benchmark (a subcommand of :mod:`tcl_sb3.cli`).
 
 Examples::
 
@@ -22,6 +22,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from tcl_sb3.baselines.registry import METHODS
 from tcl_sb3.benchmark.protocol import FULL, REFERENCE_METHODS, SMALL, Protocol
 
 logger = logging.getLogger(__name__)
@@ -49,8 +50,9 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument("--full", action="store_true", help="the paper's protocol (default: small)")
     p.add_argument(
         "--methods",
-        help="comma-separated method names (default: every registered method, then the "
-        f"references {','.join(REFERENCE_METHODS)})",
+        help=f"comma-separated method names (default: every method, {','.join(METHODS)}; "
+        "with --registry, its methods, then the references "
+        f"{','.join(REFERENCE_METHODS)})",
     )
     p.add_argument(
         "--envs", help="comma-separated envs: ids or short names, e.g. TrayCarry,WallFollow"
@@ -105,8 +107,8 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
     p.add_argument(
         "--registry",
         default=None,
-        help="'module:attribute' of a dict of method name -> entry point "
-        "(default: tcl_sb3.baselines.registry.BASELINES, else TCL only)",
+        help="'module:attribute' of a dict of method name -> entry point (default: the "
+        "constraint learners of tcl_sb3.baselines.registry.METHODS)",
     )
     p.add_argument("--learn-timesteps", type=int, default=None, help="override the protocol's")
     p.add_argument("--transfer-timesteps", type=int, default=None, help="override the protocol's")
@@ -179,11 +181,9 @@ def _seeds(text: str | None) -> list[int] | None:
         raise ValueError(f"--seeds must be comma-separated integers, got {text!r}.") from None
     if not seeds or len(set(seeds)) != len(seeds):
         raise ValueError(f"--seeds must list distinct integers, got {text!r}.")
-    from tcl_sb3.cli import MAX_SEED
+    from tcl_sb3.common.checks import check_seed
 
-    if any(not 0 <= s <= MAX_SEED for s in seeds):
-        raise ValueError(f"--seeds must be in [0, 2**32 - 1], got {text!r}.")
-    return seeds
+    return [check_seed("--seeds", s) for s in seeds]
 
 
 def _protocol(args: argparse.Namespace) -> Protocol:
@@ -221,7 +221,7 @@ def bench(args: argparse.Namespace, registry: Any = None) -> int:
             that another run is using, a Ray cluster that does not answer), before any job
             runs.
     """
-    from tcl_sb3.cli import UsageError, check_output_folder
+    from tcl_sb3.common.cli import UsageError, check_output_folder
 
     _configure_logging()
     protocol_name = "full" if args.full else "small"
@@ -347,7 +347,7 @@ def main(argv: Sequence[str] | None = None, registry: Any = None) -> int:
     Returns:
         The exit status (2 on a user error, printed as ``error: ...``).
     """
-    from tcl_sb3.cli import Parser, UsageError, usage_error_exit
+    from tcl_sb3.common.cli import Parser, UsageError, usage_error_exit
 
     parser = Parser(prog="tcl")
     add_bench_parser(parser.add_subparsers(dest="command", required=True))

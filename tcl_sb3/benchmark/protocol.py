@@ -25,12 +25,11 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
-#: The scripted demonstration expert, evaluated unchanged (a reference row).
-EXPERT = "expert"
-#: SACLag trained on the env's ground-truth cost: the upper bound of transfer (a reference row).
-TRUE_COST = "saclag_true_cost"
-#: Reference methods: not constraint learners; always available, whatever the registry.
-REFERENCE_METHODS: tuple[str, ...] = (EXPERT, TRUE_COST)
+from tcl_sb3.baselines.registry import EXPERT, METHODS, TRUE_COST
+
+#: Reference methods (the expert, SACLag on the true cost): not constraint learners; always
+#: available, whatever the registry.
+REFERENCE_METHODS: tuple[str, ...] = tuple(n for n, spec in METHODS.items() if spec.is_reference)
 
 CostMode = Literal["raw", "indicator"]
 
@@ -179,27 +178,30 @@ def _envs(tray_episodes: int, curve_episodes: int) -> tuple[EnvProtocol, ...]:
 
 #: The paper's network size, for every policy, critic and cost critic that SACLag trains.
 _NETS: dict[str, Any] = {"policy_kwargs": {"net_arch": [64, 64]}}
-#: The same networks for the methods that train an SB3 policy (FC trains none); GC and AC
-#: take their SAC generator's arguments as ``learner_kwargs``.
-_SB3_METHODS = ("tcl", "icl_soft", "icrl")
-_ADVERSARIAL_METHODS = ("gc", "ac")
 
 
 def _method_kwargs(rounds_of: int | None = None, **sac: Any) -> dict[str, dict[str, Any]]:
     """Per-method arguments: the networks, SAC's ``sac`` arguments, and ``rounds_of``.
 
-    ``rounds_of`` sets the env steps between two constraint updates of the methods that
-    alternate (ICRL and ICL-Soft's ``constraint_update_interval``, GC and AC's generator
-    rounds ``gen_train_timesteps``); their defaults (1000) would leave a 1000-step budget
-    with the initial constraint (measured: identical thresholds at 300 and 1000 steps).
+    The methods that train an SB3 policy take them directly, GC and AC as their SAC
+    generator's ``learner_kwargs``, FC none. ``rounds_of`` sets the env steps between two
+    constraint updates of the methods that learn in rounds (their
+    :attr:`~tcl_sb3.baselines.registry.MethodSpec.round_kwarg`: ICRL and ICL-Soft's
+    ``constraint_update_interval``, GC and AC's ``gen_train_timesteps``); their defaults
+    (1000) would leave a 1000-step budget with the initial constraint (measured: identical
+    thresholds at 300 and 1000 steps).
     """
-    out: dict[str, dict[str, Any]] = {m: {**_NETS, **sac} for m in _SB3_METHODS}
-    out.update({m: {"learner_kwargs": {**_NETS, **sac}} for m in _ADVERSARIAL_METHODS})
-    if rounds_of is not None:
-        for m in ("icrl", "icl_soft"):
-            out[m]["constraint_update_interval"] = rounds_of
-        for m in _ADVERSARIAL_METHODS:
-            out[m]["gen_train_timesteps"] = rounds_of
+    out: dict[str, dict[str, Any]] = {}
+    for name, spec in METHODS.items():
+        if spec.interface == "sb3":
+            kwargs: dict[str, Any] = {**_NETS, **sac}
+        elif spec.interface == "adversarial":
+            kwargs = {"learner_kwargs": {**_NETS, **sac}}
+        else:
+            continue
+        if rounds_of is not None and spec.round_kwarg is not None:
+            kwargs[spec.round_kwarg] = rounds_of
+        out[name] = kwargs
     return out
 
 

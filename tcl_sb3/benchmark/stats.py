@@ -17,20 +17,13 @@ from typing import Any
 
 import numpy as np
 
-from tcl_sb3.benchmark.protocol import EXPERT, REFERENCE_METHODS, TRUE_COST
+from tcl_sb3.baselines.registry import METHODS
+from tcl_sb3.benchmark.protocol import REFERENCE_METHODS
 
-#: The paper's order of methods (Fig. comparison-violation), then the reference rows.
-METHOD_ORDER = ("gc", "ac", "icl_soft", "fc", "icrl", "tcl", EXPERT, TRUE_COST)
-METHOD_LABELS = {
-    "gc": "GC",
-    "ac": "AC",
-    "icl_soft": "ICL-Soft",
-    "fc": "FC",
-    "icrl": "ICRL",
-    "tcl": "TCL",
-    EXPERT: "Demonstration expert (reference)",
-    TRUE_COST: "SACLag on true cost (reference)",
-}
+#: The paper's order of methods (Fig. comparison-violation), then the reference rows, and
+#: their labels: the declarations of :data:`tcl_sb3.baselines.registry.METHODS`.
+METHOD_ORDER = tuple(METHODS)
+METHOD_LABELS = {name: spec.label for name, spec in METHODS.items()}
 #: The novel scenario drawn in the trajectory figure, per env (else the first non-"demo").
 TRAJECTORY_SCENARIOS = {
     "TCL/TrayCarry-v0": "T-random",
