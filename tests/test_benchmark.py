@@ -20,10 +20,13 @@ import numpy as np
 import pytest
 import torch
 
-from tcl_sb3.benchmark import EXPERT, SMALL, TRUE_COST, Protocol, run_benchmark
+from tcl_sb3.baselines.registry import METHODS
+from tcl_sb3.benchmark import EXPERT, FULL, SMALL, TRUE_COST, Protocol, run_benchmark
 from tcl_sb3.benchmark import cli as bench_cli
 from tcl_sb3.benchmark.backends import LocalBackend, RayBackend, import_ray
 from tcl_sb3.benchmark.jobs import Job, cpu_model, cpu_signature, plan_jobs, run_job
+from tcl_sb3.benchmark.methods import default_registry
+from tcl_sb3.benchmark.runner import default_methods
 from tcl_sb3.benchmark.store import ResultStore, load_results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -83,15 +86,6 @@ def broken_learn(
     raise RuntimeError("boom: this method always fails")
 
 
-def tcl_learn(
-    env_id: str, demonstrations: Any = None, *, seed: int, total_timesteps: int, **kwargs: Any
-) -> Any:
-    from tcl_sb3.tcl import TCL
-
-    model = TCL("MlpPolicy", env_id, demonstrations=demonstrations, seed=seed, **kwargs)
-    return model.learn(total_timesteps).constraint
-
-
 def crash_learn(
     env_id: str, demonstrations: Any = None, *, seed: int, total_timesteps: int, **kwargs: Any
 ) -> Any:
@@ -114,7 +108,7 @@ def no_dims_learn(
 REGISTRY = {
     "fake": fake_learn,
     "broken": broken_learn,
-    "tcl": tcl_learn,
+    "tcl": METHODS["tcl"].entry_point,
     "crash": crash_learn,
     "no_dims": no_dims_learn,
 }
@@ -368,6 +362,30 @@ def test_keys_of_earlier_results_stay_valid() -> None:
     )
     assert job.key == "4d9b9b39a8d02659"
     assert dataclasses.replace(job, mirror_demonstrations=True).key != job.key
+
+
+#: Keys of the committed results of the paper's protocol (``benchmarks/results/bench_full``),
+#: WallFollow seed 0: the entry point's path is not part of a key.
+COMMITTED_FULL_KEYS = {
+    "gc": "2c0fe107ee25490e",
+    "ac": "78055fbfade04f41",
+    "icl_soft": "4d3c44d59610e3ac",
+    "fc": "b290825b99bf67c1",
+    "icrl": "9bf0840aaef71ccd",
+    "tcl": "b18f985696feff11",
+    EXPERT: "933cbabf7d1bcdc4",
+    TRUE_COST: "b0e0afeb708cf65c",
+}
+
+
+def test_the_full_protocol_finds_its_committed_results() -> None:
+    registry = default_registry()
+    jobs = plan_jobs(FULL, default_methods(registry), registry)
+    keys = {job.method: job.key for job in jobs if job.env_id == WALL and job.seed == 0}
+    assert keys == COMMITTED_FULL_KEYS
+    folder = ROOT / "benchmarks" / "results" / "bench_full"
+    if folder.is_dir():  # resuming the committed folder runs nothing
+        assert ResultStore(folder).pending(jobs) == []
 
 
 def test_mirrored_demonstrations_reach_every_method_alike(tmp_path: Path) -> None:
