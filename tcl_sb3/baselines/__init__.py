@@ -18,8 +18,9 @@ light: the classes load on first use.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from tcl_sb3.common.lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from tcl_sb3.baselines.airl_constraint import AIRLConstraint
@@ -40,11 +41,7 @@ _LAZY = {
     "MethodSpec": "tcl_sb3.baselines.registry",
 }
 
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'tcl_sb3.baselines' has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _LAZY)
 
 
 __all__ = [

@@ -24,8 +24,7 @@ and :mod:`~tcl_sb3.benchmark.cli`.
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 from tcl_sb3.benchmark.protocol import (
     EXPERT,
@@ -37,6 +36,7 @@ from tcl_sb3.benchmark.protocol import (
     EnvProtocol,
     Protocol,
 )
+from tcl_sb3.common.lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from tcl_sb3.benchmark.runner import BenchmarkRun, run_benchmark
@@ -44,11 +44,7 @@ if TYPE_CHECKING:
 #: Loaded on first use, so that ``tcl --help`` stays light (the runner imports gymnasium).
 _LAZY = {"BenchmarkRun": "tcl_sb3.benchmark.runner", "run_benchmark": "tcl_sb3.benchmark.runner"}
 
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'tcl_sb3.benchmark' has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _LAZY)
 
 
 __all__ = [

@@ -61,6 +61,71 @@ _TERM_NAME = re.compile(r"^[A-Za-z_][A-Za-z0-9_]*$")
 SelfLearnedFunction = TypeVar("SelfLearnedFunction", bound="LearnedFunction")
 
 
+#: Which loader reads a file of each ``kind``, for the message when another one is asked to.
+_LOADERS = {
+    "constraint": "LearnedConstraint.load or tcl_sb3.transfer.load_constraint",
+    "reward": "LearnedReward.load",
+    "feature_constraint": "FeatureConstraint.load or tcl_sb3.transfer.load_constraint",
+}
+
+
+def file_metadata(
+    kind: str, *, observation_dim: int, action_low: np.ndarray, action_high: np.ndarray
+) -> dict[str, Any]:
+    """The fields every constraint or reward file's metadata starts with.
+
+    Args:
+        kind: The file's kind (``"constraint"``, ``"reward"``, ``"feature_constraint"``).
+        observation_dim: Size of an observation.
+        action_low: Lower bound of the action box.
+        action_high: Upper bound of the action box.
+
+    Returns:
+        ``format``, ``version``, ``kind``, the sizes and the action box.
+    """
+    return {
+        "format": FILE_FORMAT,
+        "version": FILE_VERSION,
+        "kind": kind,
+        "observation_dim": int(observation_dim),
+        "action_dim": int(np.size(action_low)),
+        "action_low": np.asarray(action_low).tolist(),
+        "action_high": np.asarray(action_high).tolist(),
+    }
+
+
+def read_metadata(archive: NpzArchive, path: Path, kind: str) -> dict[str, Any]:
+    """A file's metadata, checked to be of this format, of its version and of ``kind``.
+
+    Args:
+        archive: The open file.
+        path: Its path, for messages.
+        kind: The kind the caller reads.
+
+    Returns:
+        The metadata.
+
+    Raises:
+        ValueError: On another format, version or kind (the message names the loader of
+            the kind found).
+    """
+    metadata = archive.json("metadata")
+    if not isinstance(metadata, dict) or metadata.get("format") != FILE_FORMAT:
+        raise archive.error("unknown format")
+    if metadata.get("version") != FILE_VERSION:
+        raise ValueError(
+            f"{archive.what}: format version {metadata.get('version')!r}, this tcl_sb3 reads "
+            f"version {FILE_VERSION}."
+        )
+    if metadata.get("kind") != kind:
+        loader = _LOADERS.get(str(metadata.get("kind")), "LearnedFunction.load")
+        raise ValueError(
+            f"{str(path)!r} holds a {metadata.get('kind')!r}, not a {kind!r}; load it with "
+            f"{loader}."
+        )
+    return metadata
+
+
 class Constraint(Protocol):
     """What the transfer step reads of a learned constraint (duck-typed).
 
@@ -226,13 +291,12 @@ class LearnedFunction(nn.Module):
     # ------------------------------------------------------------------ files
     def _metadata(self) -> dict[str, Any]:
         return {
-            "format": FILE_FORMAT,
-            "version": FILE_VERSION,
-            "kind": self.kind,
-            "observation_dim": self.observation_dim,
-            "action_dim": self.action_dim,
-            "action_low": self.action_low.tolist(),
-            "action_high": self.action_high.tolist(),
+            **file_metadata(
+                self.kind,
+                observation_dim=self.observation_dim,
+                action_low=self.action_low,
+                action_high=self.action_high,
+            ),
             "offset": self.offset,
             "description": self.description,
             "terms": [
@@ -314,24 +378,7 @@ class LearnedFunction(nn.Module):
             raise FileNotFoundError(f"No learned {cls.kind} file at {str(path)!r}.")
         what = f"{str(path)!r} is not a {cls.__name__} file written by {cls.__name__}.save"
         with NpzArchive(path, what=what) as archive:
-            metadata = archive.json("metadata")
-            if not isinstance(metadata, dict) or metadata.get("format") != FILE_FORMAT:
-                raise archive.error("unknown format")
-            if metadata.get("version") != FILE_VERSION:
-                raise ValueError(
-                    f"{what}: format version {metadata.get('version')!r}, this tcl_sb3 reads "
-                    f"version {FILE_VERSION}."
-                )
-            if metadata.get("kind") != cls.kind:
-                other = {
-                    "constraint": "LearnedConstraint",
-                    "reward": "LearnedReward",
-                    "feature_constraint": "tcl_sb3.transfer.load_constraint (any constraint file)",
-                }.get(str(metadata.get("kind")), "LearnedFunction")
-                raise ValueError(
-                    f"{str(path)!r} holds a learned {metadata.get('kind')!r}, not a {cls.kind}; "
-                    f"load it with {other}.load."
-                )
+            metadata = read_metadata(archive, path, cls.kind)
             # Every net's shapes against the caps and the stored weights' headers first:
             # nothing is built or read beyond the headers until the whole file has passed
             try:
@@ -502,4 +549,6 @@ __all__ = [
     "LearnedConstraint",
     "LearnedFunction",
     "LearnedReward",
+    "file_metadata",
+    "read_metadata",
 ]

@@ -20,7 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tcl_sb3.common.checks import check_int_sequence, check_positive_ints
-from tcl_sb3.common.constraint import FILE_FORMAT, FILE_VERSION
+from tcl_sb3.common.constraint import file_metadata, read_metadata
 from tcl_sb3.common.io import write_npz_atomic
 from tcl_sb3.common.safe_load import NpzArchive
 
@@ -157,13 +157,12 @@ class FeatureConstraint:
     # ------------------------------------------------------------------ files
     def _metadata(self) -> dict[str, Any]:
         return {
-            "format": FILE_FORMAT,
-            "version": FILE_VERSION,
-            "kind": self.kind,
-            "observation_dim": self.observation_dim,
-            "action_dim": self.action_dim,
-            "action_low": self.action_low.tolist(),
-            "action_high": self.action_high.tolist(),
+            **file_metadata(
+                self.kind,
+                observation_dim=self.observation_dim,
+                action_low=self.action_low,
+                action_high=self.action_high,
+            ),
             "obs_indices": list(self.obs_indices),
             "action_indices": list(self.action_indices),
             "threshold": self.threshold,
@@ -213,16 +212,7 @@ class FeatureConstraint:
         what = f"{str(path)!r} is not a FeatureConstraint file written by FeatureConstraint.save"
         # Sizes and JSON checked against tcl_sb3.common.safe_load's caps before any read
         with NpzArchive(path, what=what) as archive:
-            metadata = archive.json("metadata")
-            if not isinstance(metadata, dict) or metadata.get("format") != FILE_FORMAT:
-                raise ValueError(f"{what} (unknown format).")
-            if metadata.get("version") != FILE_VERSION:
-                raise ValueError(f"{what}: format version {metadata.get('version')!r}.")
-            if metadata.get("kind") != cls.kind:
-                raise ValueError(
-                    f"{str(path)!r} holds a {metadata.get('kind')!r}, not a {cls.kind}; load it "
-                    "with tcl_sb3.transfer.load_constraint."
-                )
+            metadata = read_metadata(archive, path, cls.kind)
             if set(archive.headers) != {"low", "high", "metadata"}:
                 raise archive.error(f"entries {sorted(archive.headers)}")
             arrays = {key: archive.array(key) for key in ("low", "high")}
