@@ -8,12 +8,11 @@ markdown table. Models are saved under ``--out/<env>/`` and can be turned into
 demonstrations with ``tcl demos --env <id> --expert <model.zip>``.
 
 With ``--demo-ratio > 0`` (default 0.25) both learners mix 32 scripted demonstrations
-(recorded here exactly as ``tcl demos --expert scripted --n 32 --seed 0`` records them:
-the set every env shipped when the experts were trained) into their minibatches
-(SACLag's ``demonstrations``, relabelled by the env's ``transition_reward_and_cost``;
-the unconstrained one is ``SACLag(cost_limit=None)``, which is SB3's SAC plus that
-mixing). Without them SACLag froze near the start of
-WallFollow in every run we made (``docs/algorithms/sac_lag.md``).
+(recorded here exactly as ``tcl demos --expert scripted --n 32 --seed 0`` records them)
+into their minibatches (SACLag's ``demonstrations``, relabelled by the env's
+``transition_reward_and_cost``; the unconstrained one is ``SACLag(cost_limit=None)``,
+which is SB3's SAC plus that mixing). Without them SACLag freezes near the start of
+WallFollow (``docs/algorithms/sac_lag.md``, "Prior demonstrations").
 
 Usage::
 
