@@ -26,8 +26,9 @@ steps/s of ``gym.make_vec(id, num_envs=2)`` in ``sync`` and ``async`` modes.
 ``gym.make`` steps/s, the mean ``reset`` time, and the shares of a Panda step in its 1 kHz
 controller (``OperationalSpaceController.torques``) and in MuJoCo's ``mj_step1/2``.
 
-A record written with ``--out`` also names the code's commit (``git rev-parse``) and when
-it finished.
+A record written with ``--out`` also names the code's commit (``git rev-parse``), the
+system's load average when it finished (other jobs on the cores slow every number) and
+when it finished.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ import argparse
 import contextlib
 import cProfile
 import datetime
+import os
 import platform
 import pstats
 import statistics
@@ -76,11 +78,13 @@ def hardware() -> dict[str, Any]:
         ).stdout.strip()
     except (OSError, subprocess.CalledProcessError):
         commit = None
+    load = [round(x, 2) for x in os.getloadavg()] if hasattr(os, "getloadavg") else None
     return {
         "cpu": cpu_model(),
         "cpu_signature": cpu_signature(),
         "versions": versions,
         "commit": commit,
+        "load_average": load,
         "finished_at": datetime.datetime.now(datetime.UTC).isoformat(timespec="seconds"),
     }
 
