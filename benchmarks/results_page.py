@@ -72,6 +72,13 @@ FOLDERS: dict[str, dict[str, Any]] = {
         ],
         "commit": "6cea17d",
     },
+    "speed": {
+        "title": "Environment speed: steps/s of the 2D envs",
+        "commands": [
+            "python benchmarks/speed.py envs --steps 10000 --out benchmarks/results/speed/envs.json"
+        ],
+        "commit": "the record's",
+    },
     "tcl_demo": {
         "title": "The main job, `tcl demo`, on WallFollow: seeds 0-2",
         "commands": ["tcl demo --seed S     # S = 0, 1, 2"],
@@ -368,6 +375,52 @@ def tcl_demo_block() -> list[str]:
     ]
 
 
+def speed_hardware(record: dict[str, Any]) -> str:
+    """A speed record's hardware line: CPU, signature, versions, load, commit, date."""
+    signature = record.get("cpu_signature") or {}
+    parts = ", ".join(
+        f"{k} {signature[k]}" for k in ("family", "model", "stepping") if k in signature
+    )
+    versions = ", ".join(f"{k} {v}" for k, v in sorted(record["versions"].items()))
+    load = record.get("load_average")
+    return (
+        f"{record['cpu']} ({signature.get('vendor', '?')}, {parts}, torch "
+        f"{signature.get('torch_capability', '?')}); {versions}; load average "
+        f"{' / '.join(map(str, load)) if load else 'not recorded'} (1 / 5 / 15 min); "
+        f"commit {record.get('commit')}, finished {str(record.get('finished_at'))[:10]}"
+    )
+
+
+def speed_block() -> list[str]:
+    record = _load(RESULTS / "speed" / "envs.json")
+    header = ["env", "bare steps/s", "gym.make steps/s", "time in `Space.step`",
+              "make_vec(2) sync", "make_vec(2) async"]  # fmt: skip
+    rows = [
+        f"| {r['env']} | {r['bare_steps_per_s']:.0f} | {r['make_steps_per_s']:.0f} | "
+        f"{100 * r['physics_share']:.0f}% | {r['vec2_sync_steps_per_s']:.0f} | "
+        f"{r['vec2_async_steps_per_s']:.0f} |"
+        for r in record["rows"]
+    ]
+    return [
+        "## Environment speed",
+        "",
+        "Steps/s of each 2D env on its demonstration scenario, uniform random actions, reset "
+        "every 100 steps: the bare env (`env.unwrapped.step`), through `gym.make`'s "
+        "wrappers, the share of the bare step in pymunk's `Space.step` (cProfile), and "
+        "`gym.make_vec` with two envs (both modes). One run on shared cores: other jobs "
+        "slow every number, the load average says how busy the cores were.",
+        "",
+        *_commands([record["command"]]),
+        "",
+        "| " + " | ".join(header) + " |",
+        "|" + "---|" * len(header),
+        *rows,
+        "",
+        f"Hardware and software: {speed_hardware(record)}.",
+        "",
+    ]
+
+
 def page() -> str:
     lines = [
         "# Results",
@@ -382,6 +435,7 @@ def page() -> str:
         *bench_full_block(),
         *true_cost_100k_block(),
         *tcl_demo_block(),
+        *speed_block(),
     ]
     while lines[-1] == "":
         lines.pop()
@@ -405,6 +459,16 @@ def readme(name: str) -> str:
             "A command of a script no longer in `benchmarks/` runs at its commit "
             "(`git show COMMIT:benchmarks/SCRIPT`). CONSTRAINT is the `constraint.npz` that "
             "`tcl demo --seed S` writes. Hardware: " + TCL_DEMO_HARDWARE + ".",
+        ]
+    elif name == "speed":
+        record = _load(folder / "envs.json")
+        lines += [
+            f"Code: commit {record.get('commit')}.",
+            "",
+            f"Hardware and software: {speed_hardware(record)}.",
+            "",
+            "`envs.json` holds the rows, the command and the hardware "
+            "(`python benchmarks/speed.py envs --help`).",
         ]
     else:
         raw = load_results(folder)
