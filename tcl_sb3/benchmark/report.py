@@ -379,7 +379,9 @@ def hardware_lines(results: Iterable[Mapping[str, Any]]) -> list[str]:
     for text, members in sorted(groups.items(), key=lambda kv: (-len(kv[1]), kv[0])):
         finished = sorted(str(r.get("finished_at") or "")[:10] for r in members)
         finished = [f for f in finished if f]
-        span = f", finished {finished[0]} to {finished[-1]}" if finished else ""
+        span = f", finished {finished[0]}" if finished else ""
+        if finished and finished[-1] != finished[0]:
+            span += f" to {finished[-1]}"
         lines.append(f"{len(members)} results on {text}{span}")
     return lines
 
