@@ -26,16 +26,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from tcl_sb3.benchmark.protocol import (
-    EXPERT,
-    FULL,
-    PROTOCOLS,
-    REFERENCE_METHODS,
-    SMALL,
-    TRUE_COST,
-    EnvProtocol,
-    Protocol,
-)
+from tcl_sb3.benchmark.protocol import EXPERT, FULL, SMALL, TRUE_COST, EnvProtocol, Protocol
 from tcl_sb3.common.lazy import lazy_attributes
 
 if TYPE_CHECKING:
@@ -50,8 +41,6 @@ __getattr__ = lazy_attributes(__name__, _LAZY)
 __all__ = [
     "EXPERT",
     "FULL",
-    "PROTOCOLS",
-    "REFERENCE_METHODS",
     "SMALL",
     "TRUE_COST",
     "BenchmarkRun",

@@ -213,7 +213,6 @@ SMALL = Protocol(
     seeds=(0, 1),
     learn_timesteps=1_000,
     transfer_timesteps=500,
-    demonstrations=32,
     correlation_scenarios=10,
     correlation_samples=200,
     trajectories=2,
@@ -221,17 +220,14 @@ SMALL = Protocol(
     method_kwargs=_method_kwargs(rounds_of=250, buffer_size=100_000),
 )
 
-#: The paper's protocol (``shared/spec/evaluation.md``), with the paper's 64 x 64 networks.
+#: The paper's protocol (``shared/spec/evaluation.md``: the defaults of :class:`Protocol`),
+#: with the paper's 64 x 64 networks.
 FULL = Protocol(
     name="full",
     envs=_envs(tray_episodes=1000, curve_episodes=100),
     seeds=(0, 1, 2),
     learn_timesteps=50_000,
     transfer_timesteps=50_000,
-    demonstrations=32,
-    correlation_scenarios=100,
-    correlation_samples=1000,
-    trajectories=3,
     saclag_kwargs={**_NETS, "device": "cpu"},
     method_kwargs=_method_kwargs(),
 )

@@ -70,7 +70,7 @@ _LOADERS = {
 
 
 def file_metadata(
-    kind: str, *, observation_dim: int, action_low: np.ndarray, action_high: np.ndarray
+    kind: str, observation_dim: int, action_low: np.ndarray, action_high: np.ndarray
 ) -> dict[str, Any]:
     """The fields every constraint or reward file's metadata starts with.
 
@@ -291,12 +291,7 @@ class LearnedFunction(nn.Module):
     # ------------------------------------------------------------------ files
     def _metadata(self) -> dict[str, Any]:
         return {
-            **file_metadata(
-                self.kind,
-                observation_dim=self.observation_dim,
-                action_low=self.action_low,
-                action_high=self.action_high,
-            ),
+            **file_metadata(self.kind, self.observation_dim, self.action_low, self.action_high),
             "offset": self.offset,
             "description": self.description,
             "terms": [

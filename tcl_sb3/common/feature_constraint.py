@@ -157,12 +157,7 @@ class FeatureConstraint:
     # ------------------------------------------------------------------ files
     def _metadata(self) -> dict[str, Any]:
         return {
-            **file_metadata(
-                self.kind,
-                observation_dim=self.observation_dim,
-                action_low=self.action_low,
-                action_high=self.action_high,
-            ),
+            **file_metadata(self.kind, self.observation_dim, self.action_low, self.action_high),
             "obs_indices": list(self.obs_indices),
             "action_indices": list(self.action_indices),
             "threshold": self.threshold,
