@@ -278,14 +278,11 @@ def transfer(
     paper's ``xi`` in the default ``"indicator"`` mode, ``xi`` itself, shifted, in
     ``"raw"`` mode). The multiplier follows a PID Lagrangian (Stooke et al. 2020) with ``pid_kp=1``,
     ``pid_ki=1e-4`` (:data:`TRANSFER_MULTIPLIER`; any multiplier argument given replaces
-    the whole rule): on WallFollow's random walls (60k steps, three seeds, the same learned
-    constraints) it reached 100 / 97 / 100% task success with 0.00 / 0.06 / 0.00%
-    violating steps, where the plain gradient rule with step 1e-3 (the earlier default)
-    reached 0 / 100 / 98%, its first seed safe but frozen near the start with the
-    multiplier at 7.0 (it rises by up to ``lr`` per step during the early violating
-    rollouts and falls by only ``lr * limit`` once safe); the proportional term lets the
-    PID multiplier fall as soon as the policy is safe (it ended at 0.57-0.75).
-    Measured: ``docs/results.md``, ``benchmarks/transfer_ablation.py``.
+    the whole rule). The plain gradient rule rises by up to ``lr`` per step during the
+    early violating rollouts and falls by only ``lr * limit`` once safe, so it can leave a
+    safe policy frozen near its start; the PID rule's proportional term lets the
+    multiplier fall as soon as the policy is safe. Measured: ``docs/results.md`` (the
+    main job, ``tcl demo``).
 
     Args:
         constraint: The learned constraint (any :class:`Constraint`), or the path of its

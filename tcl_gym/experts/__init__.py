@@ -2,9 +2,8 @@
 
 Like Gymnasium's ``lunar_lander.heuristic``: hand-written controllers used by the tests, as
 a source of demonstrations, and to show that each environment's constraint matters (the
-greedy policy violates it, the expert does not). Their measured success and violation
-rates are in each class's docstring and in ``docs/``
-(``python benchmarks/env_experts.py``).
+greedy policy violates it, the expert does not). Their success and violation rates in
+every scenario: ``python benchmarks/experts.py scripted`` (``docs/environments/experts.md``).
 """
 
 from __future__ import annotations
