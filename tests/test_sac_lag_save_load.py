@@ -110,7 +110,7 @@ def test_loaded_aliases_are_the_policy_networks(tmp_path: Path) -> None:
     assert loaded.cost_critic is loaded.policy.cost_critic
     assert loaded.cost_critic_target is loaded.policy.cost_critic_target
     # the cached parameter lists used by the updates point at the loaded tensors
-    sources, targets = loaded._target_pairs[True]
+    sources, targets = loaded._cost_critic_target_pairs
     assert sources[-1] is list(loaded.cost_critic.parameters())[-1]
     assert targets[-1] is list(loaded.cost_critic_target.parameters())[-1]
 

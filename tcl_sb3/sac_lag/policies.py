@@ -1,4 +1,4 @@
-"""Policies of SACLag: SAC's actor and reward critics plus twin cost critics."""
+"""Policies of SACLag and TCL: SAC's actor and reward critics, with optional cost critics."""
 
 from __future__ import annotations
 
@@ -12,15 +12,19 @@ from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import SACPolicy
 from torch import nn
 
+from tcl_sb3.common.checks import is_integer
+
 
 class SACLagPolicy(SACPolicy):
-    """SAC's policy (actor, reward critics and their targets) with cost critics added.
+    """SAC's policy (actor, reward critics and their targets) with optional cost critics.
 
     The cost critics ``Q_c`` are SB3 :class:`~stable_baselines3.common.policies.ContinuousCritic`
     networks with the critics' architecture, a target copy and an optimiser of their own,
-    all attributes of the policy so that ``save``/``load`` keep them. They are built even
-    when a run is unconstrained (``cost_limit=None``), so that every SACLag checkpoint has
-    the same structure and an unconstrained model can be fine-tuned under a constraint.
+    all attributes of the policy so that ``save``/``load`` keep them. SACLag builds them
+    even when a run is unconstrained (``cost_limit=None``), so that every SACLag checkpoint
+    has the same structure and an unconstrained model can be fine-tuned under a
+    constraint; TCL, which has no constraint to learn, builds none
+    (``n_cost_critics=0``).
 
     Args:
         observation_space: Observation space.
@@ -45,11 +49,12 @@ class SACLagPolicy(SACPolicy):
         n_critics: Number of reward critics.
         share_features_extractor: Whether the critics (reward and cost) use the actor's
             features extractor.
-        n_cost_critics: Number of cost critics (twin by default).
+        n_cost_critics: Number of cost critics (twin by default; 0: none, and
+            ``cost_critic`` and ``cost_critic_target`` are ``None``).
     """
 
-    cost_critic: ContinuousCritic
-    cost_critic_target: ContinuousCritic
+    cost_critic: ContinuousCritic | None
+    cost_critic_target: ContinuousCritic | None
 
     def __init__(
         self,
@@ -71,8 +76,8 @@ class SACLagPolicy(SACPolicy):
         share_features_extractor: bool = False,
         n_cost_critics: int = 2,
     ) -> None:
-        if n_cost_critics < 1:
-            raise ValueError(f"`n_cost_critics` must be >= 1, got {n_cost_critics}.")
+        if not (is_integer(n_cost_critics) and n_cost_critics >= 0):
+            raise ValueError(f"`n_cost_critics` must be an integer >= 0, got {n_cost_critics!r}.")
         if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
             optimizer_kwargs = {"fused": True}
         # Read by _build, which SACPolicy.__init__ calls
@@ -98,27 +103,31 @@ class SACLagPolicy(SACPolicy):
 
     def _build(self, lr_schedule: Schedule) -> None:
         super()._build(lr_schedule)
+        if self.n_cost_critics == 0:
+            self.cost_critic = self.cost_critic_target = None
+            return
         # Build the cost critics from a forked RNG: adding them does not shift the random
         # stream of SAC's part, so SACLag(cost_limit=None) reproduces SB3's SAC bit for bit
         # under the same seed (tests/test_sac_lag_run.py checks it).
         with th.random.fork_rng(devices=[]):
-            self.cost_critic = self.make_cost_critic(
+            cost_critic = self.make_cost_critic(
                 self.actor.features_extractor if self.share_features_extractor else None
             )
-            self.cost_critic_target = self.make_cost_critic(None)
-        self.cost_critic_target.load_state_dict(self.cost_critic.state_dict())
+            cost_critic_target = self.make_cost_critic(None)
+        cost_critic_target.load_state_dict(cost_critic.state_dict())
         # As for SAC's critics: a shared features extractor is trained by the actor only
         cost_critic_parameters = [
             param
-            for name, param in self.cost_critic.named_parameters()
+            for name, param in cost_critic.named_parameters()
             if not (self.share_features_extractor and "features_extractor" in name)
         ]
-        self.cost_critic.optimizer = self.optimizer_class(
+        cost_critic.optimizer = self.optimizer_class(
             cost_critic_parameters,
             lr=lr_schedule(1),  # type: ignore[call-arg]
             **self.optimizer_kwargs,
         )
-        self.cost_critic_target.set_training_mode(False)
+        cost_critic_target.set_training_mode(False)
+        self.cost_critic, self.cost_critic_target = cost_critic, cost_critic_target
 
     def make_cost_critic(
         self, features_extractor: BaseFeaturesExtractor | None = None
@@ -154,12 +163,14 @@ class SACLagPolicy(SACPolicy):
         Args:
             mode: ``True`` for training mode (batch norm, dropout), ``False`` for evaluation.
         """
-        if self.training == mode and all(
-            module.training == mode for module in (self.actor, self.critic, self.cost_critic)
-        ):
+        modules = [self.actor, self.critic]
+        if self.cost_critic is not None:
+            modules.append(self.cost_critic)
+        if self.training == mode and all(module.training == mode for module in modules):
             return
         super().set_training_mode(mode)
-        self.cost_critic.set_training_mode(mode)
+        if self.cost_critic is not None:
+            self.cost_critic.set_training_mode(mode)
 
 
 class CnnPolicy(SACLagPolicy):

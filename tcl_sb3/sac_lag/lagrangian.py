@@ -1,0 +1,376 @@
+"""The Lagrangian layer: what makes a :class:`~tcl_sb3.sac_lag.base.SACBase` learner constrained.
+
+The paper's constrained RL step (Preliminaries, Eq. crl; Sec. "Generalization of Learned
+Constraints") is the Lagrangian dual
+
+    min_{lambda >= 0} max_pi  E_pi[ r(s, a) - lambda * (c(s, a) - xi) ].          (Eq. crl)
+
+:class:`LagrangianMixin` adds to the learner it is mixed into (placed before it in the
+bases, ``class SACLag(LagrangianMixin, SACBase)``) exactly the constrained parts, each as
+a piece of the base's update loop rather than a copy of it:
+
+* twin cost critics ``Q_c`` (the policy's, ``n_cost_critics``) trained on the cost by
+  :meth:`LagrangianMixin.cost_critic_loss` (through the base's auxiliary-critic hook);
+* the actor's Lagrangian objective, :meth:`LagrangianMixin.actor_loss`, built on the base's
+  :meth:`~tcl_sb3.sac_lag.base.SACBase.actor_q_value`;
+* the multiplier ``lambda`` (gradient or PID rule, :mod:`tcl_sb3.common.lagrange`) stepped
+  once per ``train`` call from the measured constraint value
+  (:meth:`LagrangianMixin.measured_cost`, :meth:`LagrangianMixin.update_lagrange_multiplier`),
+  against a per-step or per-episode ``cost_limit``;
+* the logs ``train/lagrange_multiplier``, ``train/cost_value`` and
+  ``train/cost_critic_loss``, and the cost critics' optimiser in the saved model.
+
+A learner whose update keeps the base's pieces (``critic_loss``, ``actor_q_value``) gets
+the same layer by the same mixing.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Literal
+
+import torch as th
+from stable_baselines3.common.policies import ContinuousCritic
+
+from tcl_sb3.common.checks import check_fraction, check_positive_ints, is_finite_number
+from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
+from tcl_sb3.sac_lag.base import (
+    ParameterPairs,
+    SACBase,
+    _parameter_pairs,
+    polyak_update_pairs,
+    twin_critic_loss,
+)
+from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
+
+CostLimitType = Literal["per_step", "per_episode"]
+COST_LIMIT_TYPES: tuple[CostLimitType, ...] = ("per_step", "per_episode")
+CostCriticReduction = Literal["max", "mean"]
+COST_CRITIC_REDUCTIONS: tuple[CostCriticReduction, ...] = ("max", "mean")
+
+
+def check_cost_limit(cost_limit: float | None) -> float | None:
+    """``cost_limit`` as a float (``None`` kept: unconstrained), or a ``ValueError``.
+
+    Args:
+        cost_limit: The threshold ``xi``, a finite number >= 0, or ``None``.
+
+    Returns:
+        ``float(cost_limit)`` or ``None``.
+    """
+    if cost_limit is None:
+        return None
+    if not (is_finite_number(cost_limit) and cost_limit >= 0.0):
+        raise ValueError(
+            f"`cost_limit` must be a finite number >= 0, got {cost_limit}; "
+            "pass `cost_limit=None` to train without a constraint."
+        )
+    return float(cost_limit)
+
+
+class LagrangianMixin(SACBase):
+    """The constrained parts of a :class:`~tcl_sb3.sac_lag.base.SACBase` learner.
+
+    Mixed in before the learner's class; its constructor calls the learner's, then
+    :meth:`_init_lagrangian` with the constraint's arguments (documented on
+    :class:`~tcl_sb3.sac_lag.SACLag`), then ``_setup_model``. The policy must have cost
+    critics (``n_cost_critics >= 1``). ``cost_limit=None`` switches every piece off: the
+    learner is then the one it is mixed into, bit for bit under the same seed.
+    """
+
+    cost_critic: ContinuousCritic
+    cost_critic_target: ContinuousCritic
+
+    def _init_lagrangian(
+        self,
+        *,
+        cost_limit: float | None,
+        cost_limit_type: CostLimitType,
+        lagrange: LagrangeMultiplier,
+        cost_gamma: float,
+        cost_critic_reduction: CostCriticReduction,
+        cost_window_steps: int,
+        cost_window_episodes: int,
+    ) -> None:
+        """Set the constraint's attributes (checked by :func:`check_lagrangian_arguments`)."""
+        self.cost_limit = cost_limit
+        self.cost_limit_type: CostLimitType = cost_limit_type
+        self.cost_gamma = cost_gamma
+        self.cost_critic_reduction: CostCriticReduction = cost_critic_reduction
+        self.cost_window_steps = cost_window_steps
+        self.cost_window_episodes = cost_window_episodes
+        # The multiplier holds its hyperparameters and state (saved with the model)
+        self.lagrange = lagrange
+        # The measured constraint value's samples (filled by _record_costs)
+        self._step_cost_window: deque[float] = deque(maxlen=cost_window_steps)
+        self._episode_cost_window: deque[float] = deque(maxlen=cost_window_episodes)
+        # Measurements (transitions or episodes) not yet used by a multiplier update
+        self._new_cost_measurements = 0
+
+    @property
+    def constrained(self) -> bool:
+        """Whether the cost part is on (``cost_limit`` is not ``None``)."""
+        return self.cost_limit is not None
+
+    @property
+    def lagrange_multiplier(self) -> float:
+        """The current multiplier ``lambda`` (0.0 when unconstrained)."""
+        return self.lagrange.value if self.constrained else 0.0
+
+    def _create_aliases(self) -> None:
+        super()._create_aliases()
+        cost_critic, cost_critic_target = self.policy.cost_critic, self.policy.cost_critic_target
+        if cost_critic is None or cost_critic_target is None:
+            raise ValueError(
+                f"{type(self).__name__} learns cost critics: `n_cost_critics` in "
+                "`policy_kwargs` must be >= 1."
+            )
+        self.cost_critic, self.cost_critic_target = cost_critic, cost_critic_target
+        self._cost_critic_target_pairs = _parameter_pairs(cost_critic, cost_critic_target)
+
+    # ------------------------------------------------------------------ measurements
+    def _reset_cost_measurements(self) -> None:
+        super()._reset_cost_measurements()
+        self._step_cost_window = deque(maxlen=self.cost_window_steps)
+        self._episode_cost_window = deque(maxlen=self.cost_window_episodes)
+        self._new_cost_measurements = 0
+
+    def _record_costs(self, step_costs: list[float], episode_costs: list[float]) -> None:
+        super()._record_costs(step_costs, episode_costs)
+        # The samples of E_pi[c(s, a)] (per-step form) and E_pi[C(tau)] of Eq. (crl)
+        self._step_cost_window.extend(step_costs)
+        self._episode_cost_window.extend(episode_costs)
+        new = step_costs if self.cost_limit_type == "per_step" else episode_costs
+        self._new_cost_measurements += len(new)
+
+    def measured_cost(self) -> float | None:
+        """The measured constraint value ``J_c`` the multiplier is updated from.
+
+        The observed cost of the agent's own recent rollouts: the mean per-step cost of
+        the last ``cost_window_steps`` transitions (``"per_step"``, a sample mean of
+        ``E_pi[c(s, a)]``, the left-hand side of the paper's per-step constraint), or the
+        mean cost of the last ``cost_window_episodes`` finished episodes
+        (``"per_episode"``, of ``E_pi[C(tau)]`` in Eq. (crl)). It is preferred to the cost
+        critic's estimate because it is unbiased for the policy that collected the data
+        (the critic is a bootstrapped, overestimated-by-design discounted sum whose scale
+        would have to be converted to the limit's unit) and costs no forward pass.
+
+        Returns:
+            ``J_c``, or ``None`` before there is any measurement.
+        """
+        window = (
+            self._step_cost_window
+            if self.cost_limit_type == "per_step"
+            else self._episode_cost_window
+        )
+        if not window:
+            return None
+        return float(sum(window) / len(window))
+
+    def update_lagrange_multiplier(self, measured_cost: float) -> float:
+        """One step of the outer ``min_{lambda >= 0}`` of Eq. (crl).
+
+        The gradient of the Lagrangian in ``lambda`` is ``-(J_c - xi)``, so ``lambda`` grows
+        while the constraint is violated and shrinks (to exactly 0) while it is slack; see
+        :class:`~tcl_sb3.common.lagrange.LagrangeMultiplier` for the two rules.
+
+        Args:
+            measured_cost: The measured constraint value ``J_c`` (see :meth:`measured_cost`).
+
+        Returns:
+            The updated ``lambda``.
+        """
+        assert self.cost_limit is not None, "update_lagrange_multiplier() needs a cost_limit"
+        return self.lagrange.update(measured_cost - self.cost_limit)
+
+    def dump_logs(self) -> None:
+        """Record the multiplier and the measured constraint value, then the base's logs."""
+        if self.constrained:
+            self.logger.record("train/lagrange_multiplier", self.lagrange.value)
+            measured = self.measured_cost()
+            if measured is not None:
+                self.logger.record("train/cost_value", measured)
+        super().dump_logs()
+
+    # ------------------------------------------------------------------ training pieces
+    def _before_gradient_steps(self) -> None:
+        super()._before_gradient_steps()
+        # Outer min over lambda of Eq. (crl): one step per call that has new measurements
+        # (every call for "per_step", after each finished episode for "per_episode")
+        if self.constrained:
+            measured = self.measured_cost()
+            if measured is not None and self._new_cost_measurements > 0:
+                self.update_lagrange_multiplier(measured)
+                self._new_cost_measurements = 0
+
+    def _critic_optimizers(self) -> list[th.optim.Optimizer]:
+        optimizers = super()._critic_optimizers()
+        if self.constrained:
+            optimizers.append(self.cost_critic.optimizer)
+        return optimizers
+
+    def _auxiliary_critic_losses(
+        self, replay_data: CostReplayBufferSamples, next_actions: th.Tensor
+    ) -> dict[str, th.Tensor]:
+        losses = super()._auxiliary_critic_losses(replay_data, next_actions)
+        if self.constrained:
+            costs = self._costs(replay_data)
+            losses["cost_critic_loss"] = self.cost_critic_loss(replay_data, costs, next_actions)
+        return losses
+
+    def _costs(self, replay_data: CostReplayBufferSamples) -> th.Tensor:
+        """The cost the cost critics learn (hook): the env's ``info["cost"]`` by default.
+
+        Args:
+            replay_data: The minibatch.
+
+        Returns:
+            Costs, shape ``(batch, 1)``.
+        """
+        return replay_data.costs
+
+    def _reduce_cost_q(self, cost_q_values: tuple[th.Tensor, ...]) -> th.Tensor:
+        """Combine the cost critics' heads (``cost_critic_reduction``): max or mean."""
+        if self.cost_critic_reduction == "max":
+            if len(cost_q_values) == 2:  # the twin case in one op
+                return th.maximum(*cost_q_values)
+            return th.max(th.cat(cost_q_values, dim=1), dim=1, keepdim=True)[0]
+        return th.mean(th.cat(cost_q_values, dim=1), dim=1, keepdim=True)
+
+    def cost_critic_loss(
+        self, replay_data: CostReplayBufferSamples, costs: th.Tensor, next_actions: th.Tensor
+    ) -> th.Tensor:
+        """Bellman loss of the cost critics (no entropy term: the cost is not soft).
+
+        ``Q_c(s, a) <- c + cost_gamma * (1 - d) * reduce_j Q_c,j^target(s', a')`` with the
+        same ``a' ~ pi(.|s')`` as the reward target; ``reduce`` is the max over the twin
+        targets by default, the pessimistic choice for a cost (it overestimates).
+
+        Args:
+            replay_data: The minibatch.
+            costs: The costs to learn, shape ``(batch, 1)`` (from :meth:`_costs`).
+            next_actions: ``a' ~ pi(.|s')``, without gradient.
+
+        Returns:
+            The scalar loss.
+        """
+        with th.no_grad():
+            next_cost_q = self._reduce_cost_q(
+                self.cost_critic_target(replay_data.next_observations, next_actions)
+            )
+            target = costs + (1 - replay_data.dones) * self.cost_gamma * next_cost_q
+        return twin_critic_loss(
+            self.cost_critic, replay_data.observations, replay_data.actions, target
+        )
+
+    def actor_loss(
+        self,
+        observations: th.Tensor,
+        actions_pi: th.Tensor,
+        log_prob: th.Tensor,
+        ent_coef: th.Tensor,
+        lagrange_multiplier: float | None = None,
+    ) -> th.Tensor:
+        """The actor loss, the inner ``max_pi`` of Eq. (crl) in SAC's form.
+
+        ``E[alpha log pi(a|s) - (Q_r(s, a) - lambda * Q_c(s, a))] / (1 + lambda)`` with
+        ``a ~ pi(.|s)`` and ``Q_r`` the base's :meth:`actor_q_value` (SAC's min over its
+        critics): SAC's loss on the Lagrangian reward ``r - lambda * c`` (the constant
+        ``lambda * xi`` of Eq. (crl) does not depend on ``pi``). Dividing by ``1 + lambda``
+        keeps the gradient's scale bounded as ``lambda`` grows. With ``lambda == 0`` (slack
+        constraint or unconstrained) the cost critics are skipped and the loss is the
+        base's.
+
+        Args:
+            observations: States ``s``.
+            actions_pi: ``a ~ pi(.|s)``, differentiable (reparameterised).
+            log_prob: ``log pi(a|s)``, shape ``(batch, 1)``.
+            ent_coef: The temperature ``alpha``.
+            lagrange_multiplier: ``lambda >= 0``; ``None``: :attr:`lagrange_multiplier`.
+
+        Returns:
+            The scalar loss.
+        """
+        lam = self.lagrange_multiplier if lagrange_multiplier is None else lagrange_multiplier
+        if lam == 0.0:
+            return super().actor_loss(observations, actions_pi, log_prob, ent_coef)
+        q_pi = self.actor_q_value(observations, actions_pi)
+        cost_q_pi = self._reduce_cost_q(self.cost_critic(observations, actions_pi))
+        lagrangian = q_pi - lam * cost_q_pi
+        return (ent_coef * log_prob - lagrangian).mean() / (1.0 + lam)
+
+    def _update_target_networks(self) -> None:
+        super()._update_target_networks()
+        if self.constrained:
+            polyak_update_pairs(self._cost_critic_target_pairs, self.tau)
+
+    # ------------------------------------------------------------------ persistence
+    def _excluded_save_params(self) -> list[str]:
+        return [
+            *super()._excluded_save_params(),
+            "cost_critic",
+            "cost_critic_target",
+            "_cost_critic_target_pairs",
+        ]
+
+    def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
+        state_dicts, saved_pytorch_variables = super()._get_torch_save_params()
+        return [*state_dicts, "cost_critic.optimizer"], saved_pytorch_variables
+
+
+def check_lagrangian_arguments(
+    *,
+    cost_limit: float | None,
+    cost_limit_type: str,
+    cost_critic_reduction: str,
+    cost_gamma: float | None,
+    gamma: float,
+    cost_window_steps: int,
+    cost_window_episodes: int,
+) -> tuple[float | None, float]:
+    """Check the constraint's arguments of a Lagrangian learner.
+
+    Args:
+        cost_limit: ``xi`` (``None``: unconstrained).
+        cost_limit_type: ``"per_step"`` or ``"per_episode"``.
+        cost_critic_reduction: ``"max"`` or ``"mean"``.
+        cost_gamma: The cost critics' discount (``None``: ``gamma``).
+        gamma: The reward's discount.
+        cost_window_steps: Transitions of the per-step measurement, >= 1.
+        cost_window_episodes: Episodes of the per-episode measurement, >= 1.
+
+    Returns:
+        ``cost_limit`` and ``cost_gamma`` as floats (``None`` kept for the limit).
+
+    Raises:
+        ValueError: Naming the argument that is out of range or unknown.
+    """
+    cost_limit = check_cost_limit(cost_limit)
+    if cost_limit_type not in COST_LIMIT_TYPES:
+        raise ValueError(
+            f"Unknown `cost_limit_type` {cost_limit_type!r}; valid ones are {COST_LIMIT_TYPES}."
+        )
+    if cost_critic_reduction not in COST_CRITIC_REDUCTIONS:
+        raise ValueError(
+            f"Unknown `cost_critic_reduction` {cost_critic_reduction!r}; "
+            f"valid ones are {COST_CRITIC_REDUCTIONS}."
+        )
+    checked_gamma = check_fraction(
+        "cost_gamma", gamma if cost_gamma is None else cost_gamma, include_one=True
+    )
+    check_positive_ints(
+        cost_window_steps=cost_window_steps, cost_window_episodes=cost_window_episodes
+    )
+    return cost_limit, checked_gamma
+
+
+__all__ = [
+    "COST_CRITIC_REDUCTIONS",
+    "COST_LIMIT_TYPES",
+    "CostCriticReduction",
+    "CostLimitType",
+    "LagrangeUpdate",
+    "LagrangianMixin",
+    "ParameterPairs",
+    "check_lagrangian_arguments",
+]
