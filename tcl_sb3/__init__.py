@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
     from tcl_sb3.sac_lag import SACLag
-    from tcl_sb3.tcl import TCL
+    from tcl_sb3.tcl import TCL, DecompositionConfig, RewardLearningConfig
     from tcl_sb3.transfer import RewardDecompositionWrapper
 
 __version__ = "0.1.0"
@@ -24,6 +24,8 @@ __version__ = "0.1.0"
 _LAZY = {
     "SACLag": "tcl_sb3.sac_lag",
     "TCL": "tcl_sb3.tcl",
+    "RewardLearningConfig": "tcl_sb3.tcl",
+    "DecompositionConfig": "tcl_sb3.tcl",
     "LearnedConstraint": "tcl_sb3.common.constraint",
     "LearnedReward": "tcl_sb3.common.constraint",
     "RewardDecompositionWrapper": "tcl_sb3.transfer",
@@ -38,9 +40,11 @@ def __getattr__(name: str) -> Any:
 
 __all__ = [
     "TCL",
+    "DecompositionConfig",
     "LearnedConstraint",
     "LearnedReward",
     "RewardDecompositionWrapper",
+    "RewardLearningConfig",
     "SACLag",
     "__version__",
 ]

@@ -139,8 +139,7 @@ def test_tcl_reads_costs_through_the_same_check() -> None:
         batch_size=8,
         buffer_size=100,
         policy_kwargs=dict(net_arch=[8]),
-        reward_net_arch=(8,),
-        task_reward_net_arch=(8,),
+        reward_learning={"net_arch": (8,), "task_net_arch": (8,)},
         seed=0,
     )
     with pytest.raises(ValueError, match=r"info\['cost'\] of env 0 must be a real number"):

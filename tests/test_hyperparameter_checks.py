@@ -18,7 +18,7 @@ import numpy as np
 import pytest
 from stable_baselines3 import SAC
 
-from tcl_sb3 import TCL, SACLag
+from tcl_sb3 import TCL, DecompositionConfig, RewardLearningConfig, SACLag
 from tcl_sb3.baselines import (
     ICRL,
     AIRLConstraint,
@@ -36,14 +36,16 @@ from .test_baselines_api import ADV_TINY, SAC_TINY, toy_demonstrations
 
 def _constructors() -> dict[str, tuple[type, Callable[..., Any]]]:
     env, demos = ActionThresholdEnv(), toy_demonstrations()
+
+    def tcl(**kw: Any) -> TCL:
+        return TCL("MlpPolicy", env, demonstrations=demos, **{"task_feature_indices": [0], **kw})
+
     return {
         "SACLag": (SACLag, lambda **kw: SACLag("MlpPolicy", env, **{"cost_limit": 0.1, **kw})),
-        "TCL": (
-            TCL,
-            lambda **kw: TCL(
-                "MlpPolicy", env, demonstrations=demos, **{"task_feature_indices": [0], **kw}
-            ),
-        ),
+        "TCL": (TCL, lambda **kw: tcl(**kw)),
+        # TCL's configurations, given to TCL as mappings of their fields
+        "TCL.reward_learning": (RewardLearningConfig, lambda **kw: tcl(reward_learning=kw)),
+        "TCL.decomposition": (DecompositionConfig, lambda **kw: tcl(decomposition=kw)),
         "ICRL": (ICRL, lambda **kw: ICRL("MlpPolicy", env, demos, **kw, **SAC_TINY)),
         "ICLSoft": (ICLSoft, lambda **kw: ICLSoft("MlpPolicy", env, demos, **kw, **SAC_TINY)),
         "GAILConstraint": (
@@ -81,7 +83,8 @@ def _cases() -> list[tuple[str, str, Any]]:
     for label, (cls, _) in CONSTRUCTORS.items():
         for name, parameter in inspect.signature(cls.__init__).parameters.items():
             kind = _kind(str(parameter.annotation))
-            if name in SB3_ARGUMENTS or name.startswith("_") or kind is None:
+            sb3_argument = name in SB3_ARGUMENTS and "." not in label  # configs have none
+            if sb3_argument or name.startswith("_") or kind is None:
                 continue
             # None is the documented "off" of an optional integer
             bad_values = [
@@ -97,7 +100,13 @@ CASES = _cases()
 def test_each_algorithm_has_arguments_to_check() -> None:
     checked = {label for label, _, _ in CASES}
     assert checked == set(CONSTRUCTORS)
-    assert len([c for c in CASES if c[0] == "TCL"]) >= 60
+    assert len([c for c in CASES if c[0].startswith("TCL")]) >= 60
+
+
+def _named(label: str, name: str) -> str:
+    """How the error names the argument: a configuration's fields by ``Class.field``."""
+    cls, _ = CONSTRUCTORS[label]
+    return f"{cls.__name__}.{name}" if "." in label else name
 
 
 @pytest.mark.parametrize(
@@ -105,7 +114,7 @@ def test_each_algorithm_has_arguments_to_check() -> None:
 )
 def test_a_wrong_kind_of_value_is_named_in_a_value_error(label: str, name: str, bad: Any) -> None:
     _, make = CONSTRUCTORS[label]
-    with pytest.raises(ValueError, match=rf"`{re.escape(name)}`"):
+    with pytest.raises(ValueError, match=rf"`{re.escape(_named(label, name))}`"):
         make(**{name: bad})
 
 

@@ -20,23 +20,34 @@ from stable_baselines3.common.logger import configure
 import tcl_gym
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
 from tcl_sb3.common.envs import ActionThresholdEnv
+from tcl_sb3.common.reward_nets import GroundTruthRewardNet
 from tcl_sb3.demonstrations import flatten_trajectories, load_demonstrations
-from tcl_sb3.sac_lag import CostReplayBufferSamples
-from tcl_sb3.tcl import TCL
+from tcl_sb3.sac_lag import CostReplayBufferSamples, LagrangianMixin, SACBase, SACLag
+from tcl_sb3.tcl import TCL, DecompositionConfig, RewardLearningConfig
 
+#: Tiny networks and batches; ``TINY_REWARD`` / ``TINY_DECOMPOSITION`` are the fields of the
+#: two configurations, so that a test can change one of them.
+TINY_REWARD: dict[str, Any] = dict(net_arch=(16, 16), task_net_arch=(8,), batch_size=32)
+TINY_DECOMPOSITION: dict[str, Any] = dict(batch_size=16, uniform_samples=4, policy_samples=4)
 TINY: dict[str, Any] = dict(
     learning_starts=50,
     batch_size=32,
     buffer_size=2000,
     policy_kwargs=dict(net_arch=[16, 16]),
-    reward_net_arch=(16, 16),
-    task_reward_net_arch=(8,),
-    reward_batch_size=32,
-    rd_batch_size=16,
-    rd_uniform_samples=4,
-    rd_policy_samples=4,
+    reward_learning=RewardLearningConfig(**TINY_REWARD),
+    decomposition=DecompositionConfig(**TINY_DECOMPOSITION),
     seed=0,
 )
+
+
+def tiny(reward: dict[str, Any] | None = None, decomposition: dict[str, Any] | None = None) -> Any:
+    """TINY with some fields of the two configurations changed."""
+    return {
+        **TINY,
+        "reward_learning": RewardLearningConfig(**{**TINY_REWARD, **(reward or {})}),
+        "decomposition": DecompositionConfig(**{**TINY_DECOMPOSITION, **(decomposition or {})}),
+    }
+
 
 LOGGED = [
     "train/irl_loss",
@@ -159,19 +170,91 @@ def test_errors_say_what_to_pass() -> None:
             **TINY,
         )
     bad: list[dict[str, Any]] = [
-        {"reward_inputs": "action"},
-        {"task_feature_transform": "log"},
-        {"reward_activation": "nope"},
-        {"reward_l2_coef": -1.0},
-        {"kl_coef": float("nan")},
-        {"rd_batch_size": 0},
-        {"reward_lr": 0.0},
-        {"rd_uniform_samples": 1, "rd_policy_samples": 0},
-        {"rd_max_grad_norm": 0.0},
+        {"reward_learning": {"inputs": "action"}},
+        {"reward_learning": {"task_feature_transform": "log"}},
+        {"reward_learning": {"l2_coef": -1.0}},
+        {"decomposition": {"kl_coef": float("nan")}},
+        {"decomposition": {"batch_size": 0}},
+        {"reward_learning": {"lr": 0.0}},
+        {"decomposition": {"uniform_samples": 1, "policy_samples": 0}},
     ]
     for kwargs in bad:
         with pytest.raises(ValueError):
             TCL("MlpPolicy", "TCL/WallFollow-v0", **{**TINY, **kwargs})
+
+
+CONFIG_ERRORS: list[tuple[type, dict[str, Any], str]] = [
+    (RewardLearningConfig, {"structure": "product"}, "structure"),
+    (RewardLearningConfig, {"inputs": "action"}, "inputs"),
+    (RewardLearningConfig, {"task_feature_transform": "log"}, "task_feature_transform"),
+    (RewardLearningConfig, {"net_arch": (16, 0)}, "net_arch"),
+    (RewardLearningConfig, {"task_net_arch": 8}, "task_net_arch"),
+    (RewardLearningConfig, {"lr": 0.0}, "lr"),
+    (RewardLearningConfig, {"update_interval": 0}, "update_interval"),
+    (RewardLearningConfig, {"batch_size": 2.5}, "batch_size"),
+    (RewardLearningConfig, {"l2_coef": -1.0}, "l2_coef"),
+    (RewardLearningConfig, {"grad_penalty_coef": float("nan")}, "grad_penalty_coef"),
+    (DecompositionConfig, {"kl_coef": -0.5}, "kl_coef"),
+    (DecompositionConfig, {"bellman_coef": "1"}, "bellman_coef"),
+    (DecompositionConfig, {"lr": -3e-4}, "lr"),
+    (DecompositionConfig, {"update_interval": None}, "update_interval"),
+    (DecompositionConfig, {"batch_size": 0}, "batch_size"),
+    (DecompositionConfig, {"uniform_samples": -1}, "uniform_samples"),
+    (DecompositionConfig, {"policy_samples": 1.5}, "policy_samples"),
+    (DecompositionConfig, {"uniform_samples": 1, "policy_samples": 0}, "uniform_samples"),
+    (DecompositionConfig, {"task_critic_net_arch": [64, "x"]}, "task_critic_net_arch"),
+]
+
+
+@pytest.mark.parametrize(
+    ("config", "fields", "name"),
+    CONFIG_ERRORS,
+    ids=[f"{c.__name__}-{n}-{v!r}" for c, v, n in CONFIG_ERRORS],
+)
+def test_config_errors_name_the_field(config: type, fields: dict[str, Any], name: str) -> None:
+    with pytest.raises(ValueError, match=rf"`{config.__name__}\.{name}`"):
+        config(**fields)
+    # The same check through TCL, given the configuration as a mapping
+    argument = "reward_learning" if config is RewardLearningConfig else "decomposition"
+    with pytest.raises(ValueError, match=rf"`{config.__name__}\.{name}`"):
+        TCL("MlpPolicy", "TCL/WallFollow-v0", **{**TINY, argument: fields})
+
+
+def test_configs_are_frozen_typed_and_read_from_mappings() -> None:
+    config = RewardLearningConfig(net_arch=[32], task_net_arch=np.array([8, 8]))
+    assert config.net_arch == (32,) and config.task_net_arch == (8, 8)  # tuples of int
+    with pytest.raises(AttributeError):
+        config.lr = 1.0  # type: ignore[misc]
+    model = TCL(
+        "MlpPolicy",
+        "TCL/WallFollow-v0",
+        **{**TINY, "reward_learning": {"batch_size": 16}, "decomposition": None},
+    )
+    assert model.reward_learning == RewardLearningConfig(batch_size=16)
+    assert model.decomposition == DecompositionConfig()
+    with pytest.raises(ValueError, match=r"`decomposition` has no field 'alpha'.*bellman_coef"):
+        TCL("MlpPolicy", "TCL/WallFollow-v0", **{**TINY, "decomposition": {"alpha": 1.0}})
+    with pytest.raises(ValueError, match=r"`reward_learning` must be a RewardLearningConfig"):
+        TCL("MlpPolicy", "TCL/WallFollow-v0", **{**TINY, "reward_learning": 3})
+
+
+def test_tcl_is_not_a_lagrangian_learner(tmp_path: Path) -> None:
+    """TCL needs SAC's pieces, not the Lagrangian: no cost critics, multiplier or limit."""
+    assert issubclass(TCL, SACBase) and issubclass(SACLag, SACBase)
+    assert not issubclass(TCL, (LagrangianMixin, SACLag))
+    model = TCL("MlpPolicy", "TCL/WallFollow-v0", **TINY)
+    assert not model.constrained
+    for name in ("lagrange", "lagrange_multiplier", "cost_limit", "cost_critic"):
+        assert not hasattr(model, name), name
+    assert model.policy.cost_critic is None and model.policy.cost_critic_target is None
+    assert not any("cost_critic" in name for name in model.policy.state_dict())
+    model.set_logger(configure(str(tmp_path), ["csv"]))
+    model.learn(120, log_interval=1)
+    with open(tmp_path / "progress.csv") as file:
+        header = next(csv.reader(file))
+    assert "rollout/ep_cost_mean" in header  # the env's cost is logged ...
+    assert not any(key in header for key in ("train/lagrange_multiplier", "train/cost_value"))
+    assert "train/cost_critic_loss" not in header  # ... and never learned
 
 
 def _synthetic_demonstrations() -> Any:
@@ -216,16 +299,16 @@ def _assert_same(a: Any, b: Any) -> None:
 
 @pytest.mark.parametrize("structure", ["additive", "residual"])
 def test_save_load_restores_every_net(tmp_path: Path, structure: str) -> None:
-    model = TCL("MlpPolicy", "TCL/WallFollow-v0", reward_structure=structure, **TINY)
+    model = TCL("MlpPolicy", "TCL/WallFollow-v0", **tiny(reward={"structure": structure}))
     model.learn(200)
     names, _ = model._get_torch_save_params()
     for name in ("reward_net", "task_reward_net", "task_critic", "task_critic_target"):
         assert name in names
-    assert "reward_optimizer" in names and "rd_optimizer" in names
+    assert "reward_optimizer" in names and "decomposition_optimizer" in names
     model.save(tmp_path / "tcl.zip")
 
     loaded = TCL.load(tmp_path / "tcl.zip", env=gym.make("TCL/WallFollow-v0"))
-    assert loaded.reward_structure == structure
+    assert loaded.reward_learning.structure == structure
     _assert_same(_state(model), _state(loaded))
     np.testing.assert_array_equal(loaded._demo_next_obs, model._demo_next_obs)
     np.testing.assert_array_equal(loaded._demo_actions, model._demo_actions)
@@ -238,7 +321,8 @@ def test_save_load_restores_every_net(tmp_path: Path, structure: str) -> None:
         a, b = getattr(model, prop), getattr(loaded, prop)
         np.testing.assert_array_equal(a.predict(obs, act), b.predict(obs, act))
     assert loaded.constraint.threshold == model.constraint.threshold
-    assert loaded.kl_coef == model.kl_coef and loaded.task_feature_indices == [0, 1]
+    assert loaded.decomposition.kl_coef == model.decomposition.kl_coef
+    assert loaded.decomposition == model.decomposition and loaded.task_feature_indices == [0, 1]
     loaded.learn(60)  # keeps training with the stored demonstrations
 
     # Loading without an env works for inference
@@ -250,7 +334,7 @@ def test_save_load_restores_every_net(tmp_path: Path, structure: str) -> None:
 
 def test_additive_structure_keeps_the_constraint_off_the_task_inputs() -> None:
     model = TCL("MlpPolicy", "TCL/WallFollow-v0", **TINY)
-    assert model.reward_structure == "additive"  # the default
+    assert model.reward_learning.structure == "additive"  # the default
     assert model.constraint_obs_indices == [2]  # the env's declared d_wall
     model.learn(150)
     rng = np.random.default_rng(0)
@@ -262,7 +346,7 @@ def test_additive_structure_keeps_the_constraint_off_the_task_inputs() -> None:
     moved = obs.copy()
     moved[:, :2] = rng.normal(size=(32, 2))
     np.testing.assert_allclose(model.constraint.cost(moved, act), cost, rtol=0, atol=1e-6)
-    # ... and the state only (reward_inputs="state" by default)
+    # ... and the state only (RewardLearningConfig.inputs="state" by default)
     np.testing.assert_allclose(model.constraint.cost(obs, -act), cost, rtol=0, atol=1e-6)
     # r_theta = r_p + r_c exactly (Eq. problem), and the IRL step trains both terms
     np.testing.assert_allclose(
@@ -280,17 +364,14 @@ def test_additive_structure_keeps_the_constraint_off_the_task_inputs() -> None:
     explicit = TCL("MlpPolicy", "TCL/Wipe-v0", constraint_obs_indices=[2, 4], **TINY)
     assert explicit.residual_reward_net is not None
     assert explicit.residual_reward_net.obs_indices == [2, 4]
-    with pytest.raises(ValueError, match="reward_structure"):
-        TCL("MlpPolicy", "TCL/WallFollow-v0", reward_structure="product", **TINY)  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="structure"):
+        TCL("MlpPolicy", "TCL/WallFollow-v0", **tiny(reward={"structure": "product"}))
     with pytest.raises(ValueError, match="constraint_obs_indices"):
-        TCL("MlpPolicy", "TCL/WallFollow-v0", reward_obs_indices=[2], **TINY)
-    with pytest.raises(ValueError, match="reward_obs_indices"):
         TCL(
             "MlpPolicy",
             "TCL/WallFollow-v0",
-            reward_structure="residual",
             constraint_obs_indices=[2],
-            **TINY,
+            **tiny(reward={"structure": "residual"}),
         )
 
 
@@ -321,14 +402,17 @@ def test_progress_bar_and_state_only_linear_options() -> None:
     model = TCL(
         "MlpPolicy",
         "TCL/WallFollow-v0",
-        **{**TINY, "task_reward_net_arch": (), "rd_policy_samples": 0},
-        reward_inputs="state",
-        task_feature_transform="norm",
-        reward_grad_penalty_coef=1.0,
-        reward_agent_window=100,
-        policy_demo_ratio=0.25,
-        reward_update_freq=2,
-        rd_update_freq=3,
+        demonstration_ratio=0.25,
+        **tiny(
+            reward=dict(
+                task_net_arch=(),
+                inputs="state",
+                task_feature_transform="norm",
+                grad_penalty_coef=1.0,
+                update_interval=2,
+            ),
+            decomposition=dict(policy_samples=0, update_interval=3),
+        ),
     )
     model.learn(120, progress_bar=True)
     assert model.residual_reward_net is not None
@@ -336,14 +420,45 @@ def test_progress_bar_and_state_only_linear_options() -> None:
     assert len(model.task_reward_net.hidden_sizes) == 0  # type: ignore[union-attr]
 
 
+class GroundTruthTaskRewardTCL(TCL):
+    """Debugging: ``r_p`` regressed on the env's true ``task_reward`` instead of learned by
+    ``J_RD`` (imitation's ``debug_use_ground_truth`` idea), so that the rest of the pipeline
+    can be checked against a correct task reward. Needs a ``DummyVecEnv`` of a ``tcl_gym``
+    env (the additive structure)."""
+
+    def _setup_model(self) -> None:
+        super()._setup_model()
+        assert self.residual_reward_net is not None and self.env is not None
+        assert isinstance(self.action_space, gym.spaces.Box)
+        # r_p follows the truth; the IRL step fits r_c around it
+        self.reward_optimizer = th.optim.Adam(
+            self.residual_reward_net.parameters(), lr=self.reward_learning.lr
+        )
+        self.truth = GroundTruthRewardNet(
+            self.env.get_attr("task_reward", [0])[0],
+            int(self.observation_space.shape[0]),  # type: ignore[index]
+            int(self.action_space.shape[0]),
+            self.action_space.low,
+            self.action_space.high,
+        )
+
+    def decomposition_loss(
+        self, replay_data: CostReplayBufferSamples
+    ) -> tuple[th.Tensor, dict[str, th.Tensor]]:
+        truth = self.truth(replay_data.next_observations, replay_data.actions)
+        prediction = self.task_reward_net(replay_data.next_observations, replay_data.actions)
+        loss = (prediction - truth).square().mean()
+        return loss, {"rd_loss": loss.detach(), "task_reward_mean": prediction.detach().mean()}
+
+
 def test_debug_ground_truth_task_reward() -> None:
-    model = TCL(
+    model = GroundTruthTaskRewardTCL(
         "MlpPolicy",
         "TCL/WallFollow-v0",
-        **{**TINY, "task_reward_net_arch": (32, 32)},
-        task_feature_transform="norm",
-        debug_ground_truth_task_reward=True,
-        rd_lr=3e-3,
+        **tiny(
+            reward=dict(task_net_arch=(32, 32), task_feature_transform="norm"),
+            decomposition=dict(lr=3e-3),
+        ),
     )
     model.learn(150)
     for _ in range(300):  # more regression steps on the collected data
@@ -403,7 +518,7 @@ def synthetic_batch(n: int, generator: th.Generator) -> CostReplayBufferSamples:
     return CostReplayBufferSamples(obs, actions, obs + 0.5 * actions, zeros, zeros, zeros)
 
 
-def decompose(kl_coef: float, alpha_rd: float, steps: int = 300) -> tuple[float, float]:
+def decompose(kl_coef: float, bellman_coef: float, steps: int = 300) -> tuple[float, float]:
     """Train only the decomposition against the fixed Q; return corr(r_c, penalty) and
     corr(r_c, task) on fresh samples, with r_c = r - r_p.
 
@@ -419,13 +534,15 @@ def decompose(kl_coef: float, alpha_rd: float, steps: int = 300) -> tuple[float,
         demonstrations=_synthetic_demonstrations_2d(),
         gamma=0.0,
         ent_coef=1.0,
-        kl_coef=kl_coef,
-        alpha_rd=alpha_rd,
-        rd_lr=3e-3,
-        task_reward_net_arch=(32, 32),
-        task_critic_net_arch=[64, 64],
-        rd_uniform_samples=24,
-        rd_policy_samples=8,
+        reward_learning=RewardLearningConfig(task_net_arch=(32, 32)),
+        decomposition=DecompositionConfig(
+            kl_coef=kl_coef,
+            bellman_coef=bellman_coef,
+            lr=3e-3,
+            task_critic_net_arch=[64, 64],
+            uniform_samples=24,
+            policy_samples=8,
+        ),
         policy_kwargs=dict(net_arch=[16, 16]),
         buffer_size=10,
         seed=0,
@@ -460,15 +577,15 @@ def decomposition_recovered(corr_penalty: float, corr_task: float) -> bool:
 
 
 def test_decomposition_recovers_the_known_penalty() -> None:
-    corr_penalty, corr_task = decompose(kl_coef=1.0, alpha_rd=1.0)
+    corr_penalty, corr_task = decompose(kl_coef=1.0, bellman_coef=1.0)
     assert decomposition_recovered(corr_penalty, corr_task), (corr_penalty, corr_task)
 
 
 @pytest.mark.parametrize(
-    ("kl_coef", "alpha_rd"), [(0.0, 1.0), (1.0, 0.0)], ids=["no-KL", "no-Bellman"]
+    ("kl_coef", "bellman_coef"), [(0.0, 1.0), (1.0, 0.0)], ids=["no-KL", "no-Bellman"]
 )
-def test_decomposition_fails_without_either_term(kl_coef: float, alpha_rd: float) -> None:
-    corr_penalty, corr_task = decompose(kl_coef=kl_coef, alpha_rd=alpha_rd)
+def test_decomposition_fails_without_either_term(kl_coef: float, bellman_coef: float) -> None:
+    corr_penalty, corr_task = decompose(kl_coef=kl_coef, bellman_coef=bellman_coef)
     assert not decomposition_recovered(corr_penalty, corr_task), (corr_penalty, corr_task)
 
 
@@ -517,8 +634,6 @@ def test_task_feature_transform_from_the_env() -> None:
         "MlpPolicy",
         NormShiftEnv(),
         demonstrations=demos,
-        task_feature_transform="none",
-        reward_structure="residual",
-        **TINY,
+        **tiny(reward={"task_feature_transform": "none", "structure": "residual"}),
     )
     assert explicit.task_feature_transform == "none"

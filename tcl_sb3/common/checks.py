@@ -1,6 +1,6 @@
 """Hyperparameter checks shared by the algorithms: a ``ValueError`` that names the argument.
 
-Every check runs before the argument is compared or converted, so ``reward_lr="3e-4"``,
+Every check runs before the argument is compared or converted, so ``lagrange_lr="3e-4"``,
 ``cost_window_steps=None`` or ``net_arch=64`` is reported by name instead of as a
 ``TypeError`` from ``<`` or ``float()`` deep in a constructor. ``bool`` is not accepted as a
 number (``True`` for a learning rate is a mistake, not 1.0).

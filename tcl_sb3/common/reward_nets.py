@@ -319,8 +319,8 @@ class TransformedRewardNet(RewardNet):
 class GroundTruthRewardNet(RewardNet):
     """Not a learned net: wraps a batched numpy reward ``fn(obs, action)``.
 
-    Used by TCL's ground-truth debugging flag for the env's true ``task_reward``. It has
-    no parameters, no gradient and cannot be saved.
+    Used by TCL's ground-truth debugging check (``tests/test_tcl.py``) for the env's true
+    ``task_reward``. It has no parameters, no gradient and cannot be saved.
 
     Args:
         fn: ``fn(obs, action) -> rewards`` on numpy batches (env actions).
