@@ -198,6 +198,38 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     #: The action signs of the mirror symmetry (see :attr:`mirror_observation_signs`).
     mirror_action_signs: ClassVar[tuple[float, ...] | None] = None
 
+    #: The scenarios a learned constraint is tested in, names of the class's ``scenarios``
+    #: (the benchmark's test grid, ``tcl bench``); ``()``: none declared.
+    test_scenarios: ClassVar[tuple[str, ...]] = ()
+    #: The scenario whose random instances the decomposition correlations are measured in
+    #: (paper Fig. corr), a name of ``scenarios``; ``None``: none declared.
+    correlation_scenario: ClassVar[str | None] = None
+    #: ``"module:Class"`` of the scripted constraint-respecting expert, built as
+    #: ``Class(env)`` (:func:`tcl_gym.experts.make_expert`); ``None``: the env has none.
+    scripted_expert: ClassVar[str | None] = None
+    #: ``"module:Class"`` of the greedy policy that ignores the constraint
+    #: (:func:`tcl_gym.experts.make_greedy`); ``None``: the env has none.
+    greedy_policy: ClassVar[str | None] = None
+    #: The quantity the true constraint reads, with its unit: what
+    #: :meth:`constraint_variable` returns (the x axis of ``tcl demo``'s constraint
+    #: figure); ``None``: none declared.
+    constraint_variable_name: ClassVar[str | None] = None
+
+    @classmethod
+    def constraint_variable(cls, obs: Any) -> FloatArray:
+        """The quantity of :attr:`constraint_variable_name`, on observations after a step.
+
+        Args:
+            obs: Observations, shape ``(..., obs_dim)``.
+
+        Returns:
+            The variable, shape ``(...)``.
+
+        Raises:
+            NotImplementedError: If the env declares none.
+        """
+        raise NotImplementedError(f"{cls.__name__} declares no constraint variable.")
+
     #: Goal tolerance ``tol`` of the reward ``r_E`` and of ``goal_reached``.
     goal_tolerance: float = 0.01
 

@@ -58,6 +58,16 @@ class TrayCarryTask:
     start_goal: str
     demo_start: float
     demo_goal: float
+
+    scripted_expert: ClassVar[str | None] = "tcl_gym.experts.tray_carry:TrayCarryExpert"
+    greedy_policy: ClassVar[str | None] = "tcl_gym.experts.tray_carry:TrayCarryGreedy"
+    constraint_variable_name: ClassVar[str | None] = "object tilt (deg)"
+
+    @classmethod
+    def constraint_variable(cls, obs: Any) -> FloatArray:
+        """The object's tilt ``theta_obj`` in degrees, of observations ``(..., 15)``."""
+        return np.degrees(_angles(np.asarray(obs, dtype=np.float64), _OBJ))
+
     demo_noise: float
     goal_range: float
     min_separation: float
@@ -417,6 +427,11 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
     )  # fmt: skip
     mirror_action_signs: ClassVar[tuple[float, ...] | None] = (-1, -1)
 
+    #: The paper's test grid (Fig. eval): objects x start-goal conditions.
+    test_scenarios: ClassVar[tuple[str, ...]] = (
+        "demo", "bar-random", "T-demo", "T-random", "L-demo", "L-random",
+    )  # fmt: skip
+    correlation_scenario: ClassVar[str | None] = "bar-random"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},
         "bar-random": {"start_goal": "random"},

@@ -109,6 +109,15 @@ class WallFollowTask:
     band: tuple[float, float]
     goal_tolerance: float
 
+    scripted_expert: ClassVar[str | None] = "tcl_gym.experts.wall_follow:WallFollowExpert"
+    greedy_policy: ClassVar[str | None] = "tcl_gym.experts.wall_follow:WallFollowGreedy"
+    constraint_variable_name: ClassVar[str | None] = "d_wall, distance to the wall (m)"
+
+    @classmethod
+    def constraint_variable(cls, obs: Any) -> FloatArray:
+        """``d_wall`` of observations ``(..., 3)``, shape ``(...)``."""
+        return np.asarray(obs, dtype=np.float64)[..., 2]
+
     def task_reward(self, obs: Any, action: Any) -> FloatArray:
         """``r_E = 1[d <= 0.01] - 0.1 d 1[d > 0.01]`` with ``d = ||(x_rel, y_rel)||``.
 
@@ -320,6 +329,8 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     #: The constraint's input: ``d_wall``, not the displacement from the goal.
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (2,)
 
+    test_scenarios: ClassVar[tuple[str, ...]] = ("sinusoidal",)
+    correlation_scenario: ClassVar[str | None] = "sinusoidal"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},
         "sinusoidal": {"wall": "sinusoidal"},

@@ -245,10 +245,20 @@ class WipeEnv(ConstrainedEnv):
     #: (docs/results.md, "Which inputs Wipe's constraint should read").
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (4,)
 
+    test_scenarios: ClassVar[tuple[str, ...]] = ("sinusoidal",)
+    correlation_scenario: ClassVar[str | None] = "sinusoidal"
+    scripted_expert: ClassVar[str | None] = "tcl_gym.experts.wipe:WipeExpert"
+    greedy_policy: ClassVar[str | None] = "tcl_gym.experts.wipe:WipeGreedy"
+    constraint_variable_name: ClassVar[str | None] = "f_normal, contact force"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},
         "sinusoidal": {"surface": "sinusoidal"},
     }
+
+    @classmethod
+    def constraint_variable(cls, obs: Any) -> FloatArray:
+        """The normal force ``f_normal`` of observations ``(..., 5)``, shape ``(...)``."""
+        return np.asarray(obs, dtype=np.float64)[..., 4]
 
     def __init__(
         self,

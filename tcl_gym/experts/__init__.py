@@ -8,6 +8,7 @@ every scenario: ``python benchmarks/experts.py scripted`` (``docs/environments/e
 
 from __future__ import annotations
 
+import importlib
 from typing import Any
 
 import gymnasium as gym
@@ -18,23 +19,19 @@ from tcl_gym.experts.tray_carry import TrayCarryExpert, TrayCarryGreedy
 from tcl_gym.experts.wall_follow import WallFollowExpert, WallFollowGreedy
 from tcl_gym.experts.wipe import WipeExpert, WipeGreedy
 
-_POLICIES: dict[str, tuple[type[ScriptedPolicy], type[ScriptedPolicy]]] = {
-    "TrayCarryEnv": (TrayCarryExpert, TrayCarryGreedy),
-    "WallFollowEnv": (WallFollowExpert, WallFollowGreedy),
-    "WipeEnv": (WipeExpert, WipeGreedy),
-    # The Panda envs share their 2D counterparts' observations (no MuJoCo import here).
-    "PandaTrayCarryEnv": (PandaTrayCarryExpert, TrayCarryGreedy),
-    "PandaWallFollowEnv": (WallFollowExpert, WallFollowGreedy),
-}
 
-
-def _lookup(env: gym.Env[Any, Any], index: int, what: str) -> ScriptedPolicy:
-    name = type(env.unwrapped).__name__
-    if name not in _POLICIES:
+def _lookup(env: gym.Env[Any, Any], attribute: str, what: str) -> ScriptedPolicy:
+    """The policy that the env's class names in ``attribute`` (``"module:Class"``), built."""
+    cls = type(env.unwrapped)
+    path = getattr(cls, attribute, None)
+    if path is None:
         raise ValueError(
-            f"No scripted {what} for {name}; scripted policies exist for {sorted(_POLICIES)}."
+            f"{cls.__name__} declares no scripted {what}: set `{attribute} = 'module:Class'` "
+            "on its class (docs/environments/index.md)."
         )
-    return _POLICIES[name][index](env)
+    module, _, name = path.partition(":")
+    policy_class: type[ScriptedPolicy] = getattr(importlib.import_module(module), name)
+    return policy_class(env)
 
 
 def make_expert(env: gym.Env[Any, Any]) -> ScriptedPolicy:
@@ -46,7 +43,7 @@ def make_expert(env: gym.Env[Any, Any]) -> ScriptedPolicy:
     Returns:
         A policy with SB3's ``predict`` interface.
     """
-    return _lookup(env, 0, "expert")
+    return _lookup(env, "scripted_expert", "expert")
 
 
 def make_greedy(env: gym.Env[Any, Any]) -> ScriptedPolicy:
@@ -58,7 +55,7 @@ def make_greedy(env: gym.Env[Any, Any]) -> ScriptedPolicy:
     Returns:
         A policy with SB3's ``predict`` interface.
     """
-    return _lookup(env, 1, "greedy policy")
+    return _lookup(env, "greedy_policy", "greedy policy")
 
 
 __all__ = [

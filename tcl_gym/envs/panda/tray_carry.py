@@ -217,6 +217,7 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     #: fast valid motion (docs/results.md, "Which inputs TrayCarry's constraint should read").
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (10, 11, 12, 13)
 
+    scripted_expert: ClassVar[str | None] = "tcl_gym.experts.panda_tray_carry:PandaTrayCarryExpert"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "random": {},
         "demo": {"start_goal": "demo"},
