@@ -51,17 +51,6 @@ logger = logging.getLogger(__name__)
 #: trained experts' setting, ``benchmarks/train_experts.py``).
 TRUE_COST_LIMIT = 0.01
 
-#: The variable the true constraint of each env reads, for the constraint figure:
-#: env id -> (axis label, function of a batch of observations).
-CONSTRAINT_VARIABLES: dict[str, tuple[str, Callable[[np.ndarray], np.ndarray]]] = {
-    "TCL/WallFollow-v0": ("d_wall, distance to the wall (m)", lambda o: o[..., 2]),
-    "TCL/Wipe-v0": ("f_normal, contact force", lambda o: o[..., 4]),
-    "TCL/TrayCarry-v0": (
-        "object tilt (deg)",
-        lambda o: np.degrees(np.arctan2(o[..., 10], o[..., 11])),
-    ),
-}
-
 
 @dataclass
 class PipelineConfig:
@@ -118,6 +107,7 @@ class PipelineConfig:
         shipped = shipped_env_ids()
         if self.env_id not in shipped:
             raise ValueError(f"unknown env {self.env_id!r}; choose one of {shipped}.")
+        constraint_variable(self.env_id)  # the figure's variable, before any training
         scenarios = env_class(self.env_id).scenarios
         if self.scenario not in scenarios:
             raise ValueError(
@@ -148,6 +138,31 @@ class PipelineConfig:
     def env_kwargs(self) -> dict[str, Any]:
         """Constructor arguments of the novel scenario."""
         return dict(env_class(self.env_id).scenarios[self.scenario])
+
+
+def constraint_variable(env_id: str) -> tuple[str, Callable[[np.ndarray], np.ndarray]]:
+    """The variable the env's true constraint reads, for the constraint figure.
+
+    Args:
+        env_id: A registered env id.
+
+    Returns:
+        Its name with its unit, and the function of a batch of observations that computes
+        it (the env class's ``constraint_variable_name`` and ``constraint_variable``).
+
+    Raises:
+        ValueError: If the env's class declares no constraint variable.
+    """
+    cls = env_class(env_id)
+    name = getattr(cls, "constraint_variable_name", None)
+    if not isinstance(name, str):
+        raise ValueError(
+            f"{env_id} declares no constraint variable for the constraint figure: set "
+            "`constraint_variable_name` and the classmethod `constraint_variable(obs)` on "
+            f"{cls.__name__} (docs/environments/index.md)."
+        )
+    variable: Callable[[np.ndarray], np.ndarray] = cls.constraint_variable
+    return name, variable
 
 
 def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
@@ -289,7 +304,7 @@ def plot_constraint(
     Args:
         samples: From :func:`constraint_samples`.
         threshold: The learned threshold ``xi``.
-        env_id: The env (picks the variable, :data:`CONSTRAINT_VARIABLES`).
+        env_id: The env (its class declares the variable, :func:`constraint_variable`).
         labels: Policy labels, in the order of ``samples["source"]``.
         path: The PNG file.
 
@@ -298,7 +313,7 @@ def plot_constraint(
     """
     from matplotlib.figure import Figure
 
-    name, variable = CONSTRAINT_VARIABLES[env_id]
+    name, variable = constraint_variable(env_id)
     x = variable(samples["obs"])
     fig = Figure(figsize=(7.5, 4.2))
     ax = fig.subplots()
@@ -497,9 +512,9 @@ def flag_agreement(samples: Mapping[str, np.ndarray], threshold: float) -> dict[
 
 
 __all__ = [
-    "CONSTRAINT_VARIABLES",
     "PipelineConfig",
     "constraint_samples",
+    "constraint_variable",
     "flag_agreement",
     "plot_constraint",
     "run_pipeline",

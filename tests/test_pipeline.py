@@ -103,3 +103,29 @@ def test_mirrored_demonstrations_reach_the_transfer_learners(tmp_path: Path) -> 
     mirrored = SACLag.load(_train_and_evaluate({**job, "mirror_demonstrations": True})["model"])
     assert plain._demo_obs is not None and mirrored._demo_obs is not None
     assert len(mirrored._demo_obs) == 2 * len(plain._demo_obs) == 2 * 3200
+
+
+def test_an_env_without_the_declarations_is_a_value_error() -> None:
+    import gymnasium as gym
+
+    from tcl_gym.experts import make_expert
+    from tcl_sb3.benchmark.protocol import EnvProtocol
+    from tcl_sb3.pipeline import constraint_variable
+
+    env_id = "Test/Undeclared-v0"
+    gym.register(env_id, entry_point="tcl_sb3.common.envs:ActionThresholdEnv")
+    try:
+        with pytest.raises(ValueError, match="constraint_variable_name"):
+            constraint_variable(env_id)
+        with pytest.raises(ValueError, match="test_scenarios"):
+            EnvProtocol.of(env_id, episodes=1)
+        with pytest.raises(ValueError, match="scripted_expert"):
+            make_expert(gym.make(env_id))
+    finally:
+        gym.registry.pop(env_id)
+    # The paper's envs declare all three
+    name, variable = constraint_variable("TCL/TrayCarry-v0")
+    obs = np.zeros((2, 15))
+    obs[:, 10], obs[:, 11] = np.sin(np.radians(20.0)), np.cos(np.radians(20.0))
+    assert name == "object tilt (deg)" and np.allclose(variable(obs), 20.0)
+    assert EnvProtocol.of("TCL/WallFollow-v0", episodes=1).scenarios == ("sinusoidal",)

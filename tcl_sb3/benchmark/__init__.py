@@ -26,14 +26,21 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
-from tcl_sb3.benchmark.protocol import EXPERT, FULL, SMALL, TRUE_COST, EnvProtocol, Protocol
 from tcl_sb3.common.lazy import lazy_attributes
 
 if TYPE_CHECKING:
+    from tcl_sb3.benchmark.protocol import EXPERT, FULL, SMALL, TRUE_COST, EnvProtocol, Protocol
     from tcl_sb3.benchmark.runner import BenchmarkRun, run_benchmark
 
-#: Loaded on first use, so that ``tcl --help`` stays light (the runner imports gymnasium).
-_LAZY = {"BenchmarkRun": "tcl_sb3.benchmark.runner", "run_benchmark": "tcl_sb3.benchmark.runner"}
+#: Loaded on first use, so that ``tcl --help`` stays light (the protocols read the env
+#: classes, the runner imports gymnasium).
+_LAZY = {
+    **dict.fromkeys(
+        ("EXPERT", "FULL", "SMALL", "TRUE_COST", "EnvProtocol", "Protocol"),
+        "tcl_sb3.benchmark.protocol",
+    ),
+    **dict.fromkeys(("BenchmarkRun", "run_benchmark"), "tcl_sb3.benchmark.runner"),
+}
 
 __getattr__ = lazy_attributes(__name__, _LAZY)
 

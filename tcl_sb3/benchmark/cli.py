@@ -20,10 +20,12 @@ import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from tcl_sb3.baselines.registry import METHODS
-from tcl_sb3.benchmark.protocol import FULL, REFERENCE_METHODS, SMALL, Protocol
+
+if TYPE_CHECKING:
+    from tcl_sb3.benchmark.protocol import Protocol
 
 logger = logging.getLogger(__name__)
 
@@ -52,7 +54,7 @@ def add_bench_parser(subparsers: Any) -> argparse.ArgumentParser:
         "--methods",
         help=f"comma-separated method names (default: every method, {','.join(METHODS)}; "
         "with --registry, its methods, then the references "
-        f"{','.join(REFERENCE_METHODS)})",
+        f"{','.join(n for n, spec in METHODS.items() if spec.is_reference)})",
     )
     p.add_argument(
         "--envs", help="comma-separated envs: ids or short names, e.g. TrayCarry,WallFollow"
@@ -187,6 +189,8 @@ def _seeds(text: str | None) -> list[int] | None:
 
 
 def _protocol(args: argparse.Namespace) -> Protocol:
+    from tcl_sb3.benchmark.protocol import FULL, SMALL
+
     protocol = FULL if args.full else SMALL
     changes: dict[str, Any] = {}
     for option in ("learn_timesteps", "transfer_timesteps"):

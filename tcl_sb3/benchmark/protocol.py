@@ -15,6 +15,9 @@ methods"). :data:`FULL` is the paper's protocol (``shared/spec/evaluation.md``):
 pipeline (learning, transfer, evaluation, report) finishes in minutes; its numbers show that
 the pipeline works, not what the methods can do.
 
+Each env is tested in the scenarios its class declares (``test_scenarios``,
+``correlation_scenario``: :meth:`EnvProtocol.of`).
+
 Change a protocol with :func:`dataclasses.replace`, e.g.
 ``replace(SMALL, seeds=(0, 1, 2), transfer_timesteps=5_000)``.
 """
@@ -25,6 +28,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any, Literal
 
+from tcl_gym import env_class
 from tcl_sb3.baselines.registry import EXPERT, METHODS, TRUE_COST
 
 #: Reference methods (the expert, SACLag on the true cost): not constraint learners; always
@@ -59,6 +63,30 @@ class EnvProtocol:
             raise ValueError(f"{self.env_id}: an EnvProtocol needs at least one scenario.")
         if self.episodes < 1:
             raise ValueError(f"{self.env_id}: episodes must be >= 1, got {self.episodes}.")
+
+    @classmethod
+    def of(cls, env_id: str, episodes: int) -> EnvProtocol:
+        """The protocol of an env as its class declares it.
+
+        Args:
+            env_id: A registered env id.
+            episodes: Evaluation episodes per scenario.
+
+        Returns:
+            The env's ``test_scenarios`` and ``correlation_scenario``.
+
+        Raises:
+            ValueError: If the env's class declares no test scenarios.
+        """
+        env = env_class(env_id)
+        scenarios = tuple(getattr(env, "test_scenarios", ()))
+        if not scenarios:
+            raise ValueError(
+                f"{env_id} declares no test scenarios: set `test_scenarios` (names of its "
+                f"`scenarios`) and `correlation_scenario` on {env.__name__} "
+                "(docs/environments/index.md), or give EnvProtocol its scenarios."
+            )
+        return cls(env_id, scenarios, episodes, getattr(env, "correlation_scenario", None))
 
 
 @dataclass(frozen=True)
@@ -164,15 +192,11 @@ class Protocol:
         )
 
 
-#: TrayCarry's test grid of the paper's Fig. eval: objects x start-goal conditions.
-TRAY_CARRY_SCENARIOS = ("demo", "bar-random", "T-demo", "T-random", "L-demo", "L-random")
-
-
 def _envs(tray_episodes: int, curve_episodes: int) -> tuple[EnvProtocol, ...]:
     return (
-        EnvProtocol("TCL/TrayCarry-v0", TRAY_CARRY_SCENARIOS, tray_episodes, "bar-random"),
-        EnvProtocol("TCL/WallFollow-v0", ("sinusoidal",), curve_episodes, "sinusoidal"),
-        EnvProtocol("TCL/Wipe-v0", ("sinusoidal",), curve_episodes, "sinusoidal"),
+        EnvProtocol.of("TCL/TrayCarry-v0", tray_episodes),
+        EnvProtocol.of("TCL/WallFollow-v0", curve_episodes),
+        EnvProtocol.of("TCL/Wipe-v0", curve_episodes),
     )
 
 
@@ -240,7 +264,6 @@ __all__ = [
     "PROTOCOLS",
     "REFERENCE_METHODS",
     "SMALL",
-    "TRAY_CARRY_SCENARIOS",
     "TRUE_COST",
     "EnvProtocol",
     "Protocol",
