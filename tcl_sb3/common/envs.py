@@ -3,7 +3,8 @@
 Like SB3's identity envs, :class:`ActionThresholdEnv` exists to test constrained RL
 algorithms in seconds: its reward pulls the action up, its cost forbids the upper range,
 so an algorithm that ignores the cost violates on almost every step and one that honours
-a per-step limit must hold its action below the threshold.
+a per-step limit must hold its action below the threshold. :func:`env_id_of` reads the
+registered id of an env the learners are given.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from typing import Any, SupportsFloat
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
+from stable_baselines3.common.vec_env import VecEnv
 
 from tcl_sb3.common.costs import COST_KEY
 
@@ -128,3 +130,14 @@ class CostWrapper(gym.Wrapper[Any, Any, Any, Any]):
         obs, reward, terminated, truncated, info = self.env.step(action)
         info = {**info, COST_KEY: float(self.cost_fn(obs, action))}
         return obs, reward, terminated, truncated, info
+
+
+def env_id_of(env: Any) -> str | None:
+    """The registered id of an env id, env, or ``VecEnv`` (its first env), if any."""
+    if isinstance(env, str):
+        return env
+    try:
+        spec = env.get_attr("spec", [0])[0] if isinstance(env, VecEnv) else env.spec
+    except AttributeError:
+        return None
+    return None if spec is None else str(spec.id)

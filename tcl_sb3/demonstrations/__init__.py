@@ -6,7 +6,8 @@
   executing code and saved without losing data (:mod:`.serialize`).
 * :func:`collect_demonstrations`: record episodes of any policy with their ``info``.
 * :func:`load_demonstrations`: the demonstrations shipped with the package for an env id,
-  and :func:`demonstration_record` for how they were made.
+  and :func:`demonstration_record` for how they were made; :func:`resolve_demonstrations`:
+  a learner's ``D_E``, the shipped ones when it is given none.
 * :func:`as_transitions`: the one normaliser algorithms use (a path, trajectories or
   transitions in, checked :data:`Transitions` out).
 * :func:`mirror_demonstrations`: the demonstrations plus their mirror images under the
@@ -81,6 +82,35 @@ def load_demonstrations(env_id: str) -> list[TrajectoryLike]:
         )
     return load(directory / "trajectories")
 
+
+
+def resolve_demonstrations(
+    demonstrations: Demonstrations | None, env_id: str | None, method: str
+) -> Demonstrations:
+    """``demonstrations``, or the ones shipped for ``env_id`` when it is ``None``.
+
+    Args:
+        demonstrations: The user's demonstrations, or ``None``.
+        env_id: The env's registered id (``None``: the env has none).
+        method: The method's name, for the error message.
+
+    Returns:
+        The demonstrations to use.
+
+    Raises:
+        ValueError: With no demonstrations and none shipped for the env.
+    """
+    if demonstrations is not None:
+        return demonstrations
+    shipped = shipped_env_ids()
+    if env_id is None or env_id not in shipped:
+        env = f"the env {env_id!r}" if env_id else "this env (it has no id)"
+        raise ValueError(
+            f"{method} needs demonstrations and none are shipped for {env}: pass "
+            "`demonstrations=` (a directory written by imitation.data.serialize.save, a list "
+            f"of imitation Trajectory objects, or Transitions). Shipped ones exist for {shipped}."
+        )
+    return load_demonstrations(env_id)
 
 def demonstration_record(env_id: str) -> dict[str, Any]:
     """How the shipped demonstrations of ``env_id`` were made (expert, seeds, rates)."""
@@ -207,6 +237,7 @@ __all__ = [
     "load_demonstrations",
     "make_trajectory",
     "mirror_demonstrations",
+    "resolve_demonstrations",
     "save",
     "shipped_directory",
     "shipped_env_ids",

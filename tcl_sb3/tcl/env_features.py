@@ -1,4 +1,4 @@
-"""What TCL reads from its env: the id, shipped demonstrations and declared features.
+"""What TCL reads from its env: the features it declares.
 
 The task-reward space ``R_p`` is spanned by task features the user knows (paper Sec.
 "Approximation of TCL": "we manually choose task-relevant features"); a ``tcl_gym`` env
@@ -12,40 +12,9 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 
-from stable_baselines3.common.type_aliases import GymEnv
 from stable_baselines3.common.vec_env import VecEnv
 
 from tcl_sb3.common.reward_nets import FEATURE_TRANSFORMS, FeatureTransform
-from tcl_sb3.demonstrations import Demonstrations, load_demonstrations, shipped_env_ids
-
-
-def env_id(env: GymEnv | str) -> str | None:
-    """The registered id of an env id, env, or ``VecEnv`` (its first env), if any."""
-    if isinstance(env, str):
-        return env
-    try:
-        spec = env.get_attr("spec", [0])[0] if isinstance(env, VecEnv) else env.spec
-    except AttributeError:
-        return None
-    return None if spec is None else str(spec.id)
-
-
-def shipped_demonstrations(env_id: str | None) -> Demonstrations:
-    """The demonstrations shipped for ``env_id``.
-
-    Raises:
-        ValueError: If none are shipped for it, naming the argument to pass instead.
-    """
-    shipped = shipped_env_ids()
-    if env_id is None or env_id not in shipped:
-        env = f"the env {env_id!r}" if env_id else "this env (it has no id)"
-        raise ValueError(
-            f"TCL needs demonstrations and none are shipped for {env}: pass "
-            "`demonstrations=` (a directory written by imitation.data.serialize.save, a "
-            "list of imitation Trajectory objects, or Transitions). Shipped ones exist "
-            f"for {shipped}."
-        )
-    return load_demonstrations(env_id)
 
 
 def task_feature_indices(env: VecEnv | None) -> list[int]:
@@ -119,8 +88,6 @@ def task_feature_transform(env: VecEnv | None) -> FeatureTransform:
 
 __all__ = [
     "constraint_feature_indices",
-    "env_id",
-    "shipped_demonstrations",
     "task_feature_indices",
     "task_feature_transform",
 ]

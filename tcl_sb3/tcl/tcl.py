@@ -45,8 +45,14 @@ from stable_baselines3.common.utils import polyak_update
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids, so TCL("MlpPolicy", "TCL/...") works)
 from tcl_sb3.common.checks import check_int_sequence
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
+from tcl_sb3.common.envs import env_id_of
 from tcl_sb3.common.reward_nets import FeatureTransform, MlpRewardNet, RewardNet, SumRewardNet
-from tcl_sb3.demonstrations import Demonstrations, TransitionsLike, mirror_demonstrations
+from tcl_sb3.demonstrations import (
+    Demonstrations,
+    TransitionsLike,
+    mirror_demonstrations,
+    resolve_demonstrations,
+)
 from tcl_sb3.sac_lag.base import SACBase
 from tcl_sb3.sac_lag.buffers import CostReplayBuffer, CostReplayBufferSamples
 from tcl_sb3.sac_lag.policies import MlpPolicy, SACLagPolicy
@@ -208,7 +214,7 @@ class TCL(SACBase):
             )
         }
         # The id of the demonstrations shipped for the env, read before SB3 makes the env
-        self._env_id: str | None = env_features.env_id(env)
+        self._env_id: str | None = env_id_of(env)
 
         super().__init__(
             policy,
@@ -323,7 +329,7 @@ class TCL(SACBase):
         """``D_E``: the given demonstrations, or the ones shipped for the env id."""
         if self.demonstrations is not None or self._demo_next_obs is None:
             if self.demonstrations is None:
-                self.demonstrations = env_features.shipped_demonstrations(self._env_id)
+                self.demonstrations = resolve_demonstrations(None, self._env_id, "TCL")
             if self.mirror_demonstrations:
                 assert self.env is not None, "TCL needs its env to mirror the demonstrations"
                 self.demonstrations = mirror_demonstrations(self.demonstrations, self.env)

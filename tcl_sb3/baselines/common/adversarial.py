@@ -37,8 +37,6 @@ import tcl_gym  # noqa: F401  (registers the TCL/ env ids)
 from tcl_sb3.baselines.common.demonstrations import (
     DemonstrationArrays,
     demonstration_arrays,
-    env_id_of,
-    resolve_demonstrations,
 )
 from tcl_sb3.common.checks import (
     check_int_sequence,
@@ -47,9 +45,10 @@ from tcl_sb3.common.checks import (
     check_positive_ints,
 )
 from tcl_sb3.common.constraint import LearnedConstraint
+from tcl_sb3.common.envs import env_id_of
 from tcl_sb3.common.io import write_sb3_atomic
 from tcl_sb3.common.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
-from tcl_sb3.demonstrations import Demonstrations
+from tcl_sb3.demonstrations import Demonstrations, resolve_demonstrations
 
 SelfAdversarial = TypeVar("SelfAdversarial", bound="AdversarialConstraintLearner")
 

@@ -2,9 +2,11 @@
 
 Every constraint learner of :mod:`tcl_sb3.baselines` takes the same demonstrations as
 :class:`~tcl_sb3.tcl.TCL` (a directory in imitation's format, a list of imitation
-``Trajectory`` objects, or ``Transitions``; ``None``: the ones shipped for the env's id)
-and reads them as :class:`DemonstrationArrays`. Costs follow the ``tcl_gym`` convention:
-``c(s', a)``, the observation *returned by* a step and the action that led to it.
+``Trajectory`` objects, or ``Transitions``; ``None``: the ones shipped for the env's id,
+:func:`tcl_sb3.demonstrations.resolve_demonstrations`) and reads them as
+:class:`DemonstrationArrays`, checked as SACLag checks its prior data. Costs follow the
+``tcl_gym`` convention: ``c(s', a)``, the observation *returned by* a step and the action
+that led to it.
 """
 
 from __future__ import annotations
@@ -18,14 +20,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 from numpy.typing import NDArray
-from stable_baselines3.common.vec_env import VecEnv
 
-from tcl_sb3.demonstrations import (
-    Demonstrations,
-    as_transitions,
-    load_demonstrations,
-    shipped_env_ids,
-)
+from tcl_sb3.demonstrations import Demonstrations
+from tcl_sb3.sac_lag.prior_data import check_prior_transitions
 
 
 @dataclasses.dataclass(frozen=True)
@@ -54,46 +51,6 @@ class DemonstrationArrays:
         return (2.0 * (self.acts - low) / (high - low) - 1.0).astype(np.float32)
 
 
-def env_id_of(env: Any) -> str | None:
-    """The registered id of an env id, env, or ``VecEnv`` (its first env), if any."""
-    if isinstance(env, str):
-        return env
-    try:
-        spec = env.get_attr("spec", [0])[0] if isinstance(env, VecEnv) else env.spec
-    except AttributeError:
-        return None
-    return None if spec is None else str(spec.id)
-
-
-def resolve_demonstrations(
-    demonstrations: Demonstrations | None, env_id: str | None, method: str
-) -> Demonstrations:
-    """``demonstrations``, or the ones shipped for ``env_id`` when it is ``None``.
-
-    Args:
-        demonstrations: The user's demonstrations, or ``None``.
-        env_id: The env's registered id (``None``: the env has none).
-        method: The method's name, for the error message.
-
-    Returns:
-        The demonstrations to use.
-
-    Raises:
-        ValueError: With no demonstrations and none shipped for the env.
-    """
-    if demonstrations is not None:
-        return demonstrations
-    shipped = shipped_env_ids()
-    if env_id is None or env_id not in shipped:
-        env = f"the env {env_id!r}" if env_id else "this env (it has no id)"
-        raise ValueError(
-            f"{method} needs demonstrations and none are shipped for {env}: pass "
-            "`demonstrations=` (a directory written by imitation.data.serialize.save, a list "
-            f"of imitation Trajectory objects, or Transitions). Shipped ones exist for {shipped}."
-        )
-    return load_demonstrations(env_id)
-
-
 def demonstration_arrays(
     demonstrations: Demonstrations,
     observation_space: spaces.Space,
@@ -119,26 +76,8 @@ def demonstration_arrays(
         )
     if not isinstance(action_space, spaces.Box):
         raise ValueError(f"The baselines need a Box action space, got {action_space}.")
-    transitions = as_transitions(demonstrations)
-    obs = np.asarray(transitions.obs, dtype=np.float32)
-    next_obs = np.asarray(transitions.next_obs, dtype=np.float32)
-    acts = np.asarray(transitions.acts, dtype=np.float32)
-    if next_obs.shape[1:] != observation_space.shape or obs.shape != next_obs.shape:
-        raise ValueError(
-            f"Demonstration observations have shape {next_obs.shape[1:]}, the env's "
-            f"{observation_space.shape}."
-        )
-    if acts.shape[1:] != action_space.shape:
-        raise ValueError(
-            f"Demonstration actions have shape {acts.shape[1:]}, the env's {action_space.shape}."
-        )
-    return DemonstrationArrays(
-        obs=obs,
-        next_obs=next_obs,
-        # The env clips out-of-box actions: the action the expert applied
-        acts=np.clip(acts, action_space.low, action_space.high).astype(np.float32),
-        dones=np.asarray(transitions.dones, dtype=np.float32).reshape(-1),
-    )
+    prior = check_prior_transitions(demonstrations, observation_space, action_space)
+    return DemonstrationArrays(prior.obs, prior.next_obs, prior.acts, prior.dones)
 
 
 def demonstration_threshold(
@@ -180,7 +119,5 @@ __all__ = [
     "DemonstrationArrays",
     "demonstration_arrays",
     "demonstration_threshold",
-    "env_id_of",
     "make_env",
-    "resolve_demonstrations",
 ]

@@ -36,8 +36,6 @@ from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepR
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids)
 from tcl_sb3.baselines.common.demonstrations import (
     demonstration_arrays,
-    env_id_of,
-    resolve_demonstrations,
 )
 from tcl_sb3.common.checks import (
     check_finite,
@@ -48,8 +46,9 @@ from tcl_sb3.common.checks import (
 )
 from tcl_sb3.common.constraint import LearnedConstraint
 from tcl_sb3.common.costs import COST_KEY, TRUE_COST_KEY
+from tcl_sb3.common.envs import env_id_of
 from tcl_sb3.common.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
-from tcl_sb3.demonstrations import Demonstrations
+from tcl_sb3.demonstrations import Demonstrations, resolve_demonstrations
 from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
 from tcl_sb3.sac_lag.sac_lag import SACLag
 

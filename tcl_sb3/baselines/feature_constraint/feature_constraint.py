@@ -25,12 +25,11 @@ from gymnasium import spaces
 from tcl_sb3.baselines.common.demonstrations import (
     DemonstrationArrays,
     demonstration_arrays,
-    env_id_of,
-    resolve_demonstrations,
 )
 from tcl_sb3.common.checks import check_int_sequence, check_non_negative
+from tcl_sb3.common.envs import env_id_of
 from tcl_sb3.common.feature_constraint import FeatureConstraint, check_feature_indices
-from tcl_sb3.demonstrations import Demonstrations
+from tcl_sb3.demonstrations import Demonstrations, resolve_demonstrations
 
 
 def demonstrated_ranges(
