@@ -32,11 +32,12 @@ file in the same folder, then ``os.replace``).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
 import re
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from typing import Any, ClassVar, Protocol, TypeVar
 
@@ -94,36 +95,46 @@ def file_metadata(
     }
 
 
-def read_metadata(archive: NpzArchive, path: Path, kind: str) -> dict[str, Any]:
-    """A file's metadata, checked to be of this format, of its version and of ``kind``.
+@contextlib.contextmanager
+def open_file(
+    path: str | os.PathLike[str], kind: str, class_name: str
+) -> Iterator[tuple[NpzArchive, dict[str, Any]]]:
+    """An open constraint or reward file and its metadata, checked to be of ``kind``.
 
     Args:
-        archive: The open file.
-        path: Its path, for messages.
+        path: The file.
         kind: The kind the caller reads.
+        class_name: The class reading it, for messages.
 
-    Returns:
-        The metadata.
+    Yields:
+        The archive (read within :mod:`tcl_sb3.common.safe_load`'s caps; its ``error``
+        names the file) and the metadata.
 
     Raises:
+        FileNotFoundError: If there is no file.
         ValueError: On another format, version or kind (the message names the loader of
             the kind found).
     """
-    metadata = archive.json("metadata")
-    if not isinstance(metadata, dict) or metadata.get("format") != FILE_FORMAT:
-        raise archive.error("unknown format")
-    if metadata.get("version") != FILE_VERSION:
-        raise ValueError(
-            f"{archive.what}: format version {metadata.get('version')!r}, this tcl_sb3 reads "
-            f"version {FILE_VERSION}."
-        )
-    if metadata.get("kind") != kind:
-        loader = _LOADERS.get(str(metadata.get("kind")), "LearnedFunction.load")
-        raise ValueError(
-            f"{str(path)!r} holds a {metadata.get('kind')!r}, not a {kind!r}; load it with "
-            f"{loader}."
-        )
-    return metadata
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"No {class_name} file at {str(path)!r}.")
+    what = f"{str(path)!r} is not a {class_name} file written by {class_name}.save"
+    with NpzArchive(path, what=what) as archive:
+        metadata = archive.json("metadata")
+        if not isinstance(metadata, dict) or metadata.get("format") != FILE_FORMAT:
+            raise archive.error("unknown format")
+        if metadata.get("version") != FILE_VERSION:
+            raise ValueError(
+                f"{what}: format version {metadata.get('version')!r}, this tcl_sb3 reads "
+                f"version {FILE_VERSION}."
+            )
+        if metadata.get("kind") != kind:
+            loader = _LOADERS.get(str(metadata.get("kind")), "LearnedFunction.load")
+            raise ValueError(
+                f"{str(path)!r} holds a {metadata.get('kind')!r}, not a {kind!r}; load it with "
+                f"{loader}."
+            )
+        yield archive, metadata
 
 
 class Constraint(Protocol):
@@ -368,12 +379,7 @@ class LearnedFunction(nn.Module):
                 its architecture.
             FileNotFoundError: If there is no file.
         """
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"No learned {cls.kind} file at {str(path)!r}.")
-        what = f"{str(path)!r} is not a {cls.__name__} file written by {cls.__name__}.save"
-        with NpzArchive(path, what=what) as archive:
-            metadata = read_metadata(archive, path, cls.kind)
+        with open_file(path, cls.kind, cls.__name__) as (archive, metadata):
             # Every net's shapes against the caps and the stored weights' headers first:
             # nothing is built or read beyond the headers until the whole file has passed
             try:
@@ -545,5 +551,5 @@ __all__ = [
     "LearnedFunction",
     "LearnedReward",
     "file_metadata",
-    "read_metadata",
+    "open_file",
 ]

@@ -20,9 +20,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from tcl_sb3.common.checks import check_int_sequence, check_positive_ints
-from tcl_sb3.common.constraint import file_metadata, read_metadata
+from tcl_sb3.common.constraint import file_metadata, open_file
 from tcl_sb3.common.io import write_npz_atomic
-from tcl_sb3.common.safe_load import NpzArchive
 
 
 class FeatureConstraint:
@@ -201,13 +200,8 @@ class FeatureConstraint:
                 ``LearnedConstraint``: load it with :func:`tcl_sb3.transfer.load_constraint`),
                 or is malformed.
         """
-        path = Path(path)
-        if not path.is_file():
-            raise FileNotFoundError(f"No feature-constraint file at {str(path)!r}.")
-        what = f"{str(path)!r} is not a FeatureConstraint file written by FeatureConstraint.save"
         # Sizes and JSON checked against tcl_sb3.common.safe_load's caps before any read
-        with NpzArchive(path, what=what) as archive:
-            metadata = read_metadata(archive, path, cls.kind)
+        with open_file(path, cls.kind, cls.__name__) as (archive, metadata):
             if set(archive.headers) != {"low", "high", "metadata"}:
                 raise archive.error(f"entries {sorted(archive.headers)}")
             arrays = {key: archive.array(key) for key in ("low", "high")}
@@ -223,9 +217,9 @@ class FeatureConstraint:
                 description=str(metadata.get("description", "")),
             )
         except ValueError as error:
-            raise ValueError(f"{what} ({error}).") from None
+            raise archive.error(str(error)) from None
         except (KeyError, TypeError) as error:
-            raise ValueError(f"{what} (malformed metadata: {error!r}).") from None
+            raise archive.error(f"malformed metadata: {error!r}") from None
 
     def __repr__(self) -> str:
         ranges = ", ".join(
