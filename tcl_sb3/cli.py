@@ -27,21 +27,25 @@ from tcl_sb3.common.cli import Parser, UsageError, check_output_folder, usage_er
 
 def scenario_kwargs(env_id: str, scenario: str) -> dict[str, Any]:
     """Constructor arguments of a named scenario, or a :class:`UsageError` naming the choices."""
-    classes = _env_classes()
-    if env_id not in classes:
-        raise UsageError(f"unknown --env {env_id!r}; choose one of {sorted(classes)}.")
-    scenarios = classes[env_id].scenarios
+    import tcl_gym
+
+    try:
+        cls = tcl_gym.env_class(env_id)
+    except ValueError:
+        raise UsageError(
+            f"unknown --env {env_id!r}; choose a registered id, e.g. {list(tcl_gym.ENV_IDS_2D)}."
+        ) from None
+    scenarios = getattr(cls, "scenarios", None)
+    if not isinstance(scenarios, dict):
+        raise UsageError(
+            f"--env {env_id} declares no named scenarios: set `scenarios` (name -> "
+            "constructor arguments) on its class."
+        )
     if scenario not in scenarios:
         raise UsageError(
             f"unknown --scenario {scenario!r} for {env_id}; choose one of {sorted(scenarios)}."
         )
     return dict(scenarios[scenario])
-
-
-def _env_classes() -> dict[str, Any]:
-    import tcl_gym
-
-    return {env_id: tcl_gym.env_class(env_id) for env_id in tcl_gym.ENV_IDS_2D}
 
 
 def demo(args: argparse.Namespace) -> int:
