@@ -9,8 +9,9 @@ Importing :mod:`tcl_sb3` is light: the algorithms (and torch) load on first use:
 
 from __future__ import annotations
 
-import importlib
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
+
+from tcl_sb3.common.lazy import lazy_attributes
 
 if TYPE_CHECKING:
     from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
@@ -31,11 +32,7 @@ _LAZY = {
     "RewardDecompositionWrapper": "tcl_sb3.transfer",
 }
 
-
-def __getattr__(name: str) -> Any:
-    if name in _LAZY:
-        return getattr(importlib.import_module(_LAZY[name]), name)
-    raise AttributeError(f"module 'tcl_sb3' has no attribute {name!r}")
+__getattr__ = lazy_attributes(__name__, _LAZY)
 
 
 __all__ = [
