@@ -499,15 +499,7 @@ class LearnedConstraint(LearnedFunction):
         )
 
     def cost(self, obs: Any, actions: Any) -> np.ndarray:
-        """The learned cost ``c(s, a)`` on numpy batches.
-
-        Args:
-            obs: Observations returned by the steps, shape ``(..., observation_dim)``.
-            actions: The env actions that led to them, shape ``(..., action_dim)``.
-
-        Returns:
-            Costs, shape ``(...)``, ``float64``.
-        """
+        """The learned cost ``c(s, a)`` on numpy batches (see :meth:`LearnedFunction.predict`)."""
         return self.predict(obs, actions)
 
     def is_violated(self, obs: Any, actions: Any) -> np.ndarray:
