@@ -51,10 +51,25 @@ from tcl_sb3.sac_lag.prior_data import (
 )
 
 
+def twin_td_loss(current_q_values: tuple[th.Tensor, ...], target: th.Tensor) -> th.Tensor:
+    """SAC's critic loss ``0.5 * sum_i MSE(Q_i, target)`` over a critic's heads.
+
+    Args:
+        current_q_values: ``Q_i(s, a)`` of each head, shape ``(batch, 1)``.
+        target: The Bellman target, shape ``(batch, 1)``, without gradient.
+
+    Returns:
+        The scalar loss.
+    """
+    loss = 0.5 * sum(F.mse_loss(current_q, target) for current_q in current_q_values)
+    assert isinstance(loss, th.Tensor)
+    return loss
+
+
 def twin_critic_loss(
     critic: ContinuousCritic, observations: th.Tensor, actions: th.Tensor, target: th.Tensor
 ) -> th.Tensor:
-    """SAC's critic loss ``0.5 * sum_i MSE(Q_i(s, a), target)`` over the critic's heads.
+    """:func:`twin_td_loss` of ``critic``'s heads at ``(observations, actions)``.
 
     Args:
         critic: The (reward, cost or other) critic.
@@ -65,10 +80,7 @@ def twin_critic_loss(
     Returns:
         The scalar loss.
     """
-    current_q_values = critic(observations, actions)
-    loss = 0.5 * sum(F.mse_loss(current_q, target) for current_q in current_q_values)
-    assert isinstance(loss, th.Tensor)
-    return loss
+    return twin_td_loss(critic(observations, actions), target)
 
 
 class SACBase(AtomicSaveMixin, SAC):
@@ -382,21 +394,18 @@ class SACBase(AtomicSaveMixin, SAC):
         self._update_learning_rate(self._optimizers())
         self._before_gradient_steps()
 
-        stats: list[th.Tensor] = []
+        stats: dict[str, list[th.Tensor]] = {}
         for gradient_step in range(gradient_steps):
             replay_data = self._sample_batch(batch_size)
             if self.use_sde:
                 self.actor.reset_noise()
+            update_actor = self._actor_update_due(self._n_updates + gradient_step + 1)
 
-            # pi's actions at s (actor, temperature) and at s' (the critics' targets)
-            actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
-            log_prob = log_prob.reshape(-1, 1)
+            # pi's actions at s (actor, temperature; on actor updates) and at s' (targets)
+            actions_pi, log_prob, next_actions, next_log_prob = self._sample_policy_actions(
+                replay_data, update_actor
+            )
             ent_coef, ent_coef_loss = self.entropy_coef_loss(log_prob)
-            with th.no_grad():
-                next_actions, next_log_prob = self.actor.action_log_prob(
-                    replay_data.next_observations
-                )
-            next_log_prob = next_log_prob.reshape(-1, 1)
 
             # Reward critics (soft Bellman) and any critic a layer adds: one backward
             # through the summed losses, one optimiser step each
@@ -406,24 +415,61 @@ class SACBase(AtomicSaveMixin, SAC):
             )
             auxiliary = self._auxiliary_critic_losses(replay_data, next_actions)
             self._optimize_critics([critic_loss, *auxiliary.values()])
+            losses = {"critic_loss": critic_loss, "ent_coef": ent_coef, **auxiliary}
 
-            # Actor, with the critics just updated
-            actor_loss = self.actor_loss(replay_data.observations, actions_pi, log_prob, ent_coef)
-            self._optimize_actor(actor_loss, ent_coef_loss)
+            # Actor, with the critics just updated (every step, or delayed: CrossQ)
+            if actions_pi is not None and log_prob is not None:
+                actor_loss = self.actor_loss(
+                    replay_data.observations, actions_pi, log_prob, ent_coef
+                )
+                self._optimize_actor(actor_loss, ent_coef_loss)
+                losses["actor_loss"] = actor_loss
+                if ent_coef_loss is not None:
+                    losses["ent_coef_loss"] = ent_coef_loss
 
             if gradient_step % self.target_update_interval == 0:
                 self._update_target_networks()
 
-            losses = {"critic_loss": critic_loss, "actor_loss": actor_loss, "ent_coef": ent_coef}
-            if ent_coef_loss is not None:
-                losses["ent_coef_loss"] = ent_coef_loss
-            losses.update(auxiliary)
-            stats.append(th.stack([loss.detach().reshape(()) for loss in losses.values()]))
+            for name, loss in losses.items():
+                stats.setdefault(name, []).append(loss.detach().reshape(()))
 
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
         if stats:  # logged by dump_logs: no host-device sync per gradient step
-            self._last_train_stats = (tuple(losses), th.stack(stats).mean(dim=0))
+            means = th.stack([th.stack(values).mean() for values in stats.values()])
+            self._last_train_stats = (tuple(stats), means)
+
+    def _actor_update_due(self, update: int) -> bool:
+        """Hook: whether gradient step number ``update`` (from 1) updates the actor (always).
+
+        Args:
+            update: The number of the gradient step over the whole training, from 1.
+
+        Returns:
+            ``True`` to update the actor and temperature after the critics.
+        """
+        return True
+
+    def _sample_policy_actions(
+        self, replay_data: CostReplayBufferSamples, update_actor: bool
+    ) -> tuple[th.Tensor | None, th.Tensor | None, th.Tensor, th.Tensor]:
+        """The policy's actions: at ``s`` (reparameterised) and at ``s'`` (without gradient).
+
+        Args:
+            replay_data: The minibatch.
+            update_actor: Whether the actor is updated at this step (SAC: always).
+
+        Returns:
+            ``(actions_pi, log_prob, next_actions, next_log_prob)``, the log-probabilities
+            of shape ``(batch, 1)``; the first two are ``None`` without an actor update.
+        """
+        actions_pi = log_prob = None
+        if update_actor:
+            actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
+            log_prob = log_prob.reshape(-1, 1)
+        with th.no_grad():
+            next_actions, next_log_prob = self.actor.action_log_prob(replay_data.next_observations)
+        return actions_pi, log_prob, next_actions, next_log_prob.reshape(-1, 1)
 
     def _before_gradient_steps(self) -> None:
         """Hook: runs once per :meth:`train` call, before its gradient steps."""
@@ -498,11 +544,12 @@ class SACBase(AtomicSaveMixin, SAC):
         """
         return replay_data.rewards
 
-    def entropy_coef_loss(self, log_prob: th.Tensor) -> tuple[th.Tensor, th.Tensor | None]:
+    def entropy_coef_loss(self, log_prob: th.Tensor | None) -> tuple[th.Tensor, th.Tensor | None]:
         """The temperature ``alpha`` and, when it is learned, its loss (SAC's).
 
         Args:
-            log_prob: ``log pi(a|s)`` of the actor's actions, shape ``(batch, 1)``.
+            log_prob: ``log pi(a|s)`` of the actor's actions, shape ``(batch, 1)``, or
+                ``None`` at a step without an actor update (no loss then).
 
         Returns:
             ``(alpha, loss)``: ``alpha`` detached (shape ``(1,)`` or ``()``), and the loss
@@ -512,6 +559,8 @@ class SACBase(AtomicSaveMixin, SAC):
             return self.ent_coef_tensor, None
         # Detach alpha so that only the temperature loss changes it (softlearning #60)
         ent_coef = th.exp(self.log_ent_coef.detach())
+        if log_prob is None:
+            return ent_coef, None
         assert isinstance(self.target_entropy, float)
         loss = -(self.log_ent_coef * (log_prob + self.target_entropy).detach()).mean()
         return ent_coef, loss
@@ -539,16 +588,42 @@ class SACBase(AtomicSaveMixin, SAC):
         Returns:
             The scalar loss.
         """
-        with th.no_grad():
-            next_q_values = th.cat(
-                self.critic_target(replay_data.next_observations, next_actions), dim=1
-            )
-            next_q_values, _ = th.min(next_q_values, dim=1, keepdim=True)
-            next_q_values = next_q_values - ent_coef * next_log_prob
-            target_q_values = rewards + (1 - replay_data.dones) * self.gamma * next_q_values
-        return twin_critic_loss(
-            self.critic, replay_data.observations, replay_data.actions, target_q_values
+        current_q_values, next_q_values = self._critic_predictions(
+            self.critic, self.critic_target, replay_data, next_actions
         )
+        with th.no_grad():
+            next_q, _ = th.min(th.cat(next_q_values, dim=1), dim=1, keepdim=True)
+            next_q = next_q - ent_coef * next_log_prob
+            target_q_values = rewards + (1 - replay_data.dones) * self.gamma * next_q
+        return twin_td_loss(current_q_values, target_q_values)
+
+    def _critic_predictions(
+        self,
+        critic: th.nn.Module,
+        critic_target: th.nn.Module | None,
+        replay_data: CostReplayBufferSamples,
+        next_actions: th.Tensor,
+    ) -> tuple[tuple[th.Tensor, ...], tuple[th.Tensor, ...]]:
+        """A twin critic's heads at ``(s, a)`` and its bootstrap heads at ``(s', a')``.
+
+        SAC's: ``Q_i(s, a)`` from ``critic`` (with gradient) and ``Q_i^target(s', a')``
+        from ``critic_target`` (without). The reward critics and a layer's cost critics
+        both go through here, so a learner that bootstraps differently (CrossQ: one joint
+        forward of both batches through the online critic) overrides this one piece.
+
+        Args:
+            critic: The critic (``forward(obs, actions)`` -> one ``(batch, 1)`` per head).
+            critic_target: Its target copy (``None`` where the learner has none).
+            replay_data: The minibatch.
+            next_actions: ``a' ~ pi(.|s')``, without gradient.
+
+        Returns:
+            ``(current, next)``: one ``(batch, 1)`` tensor per head each.
+        """
+        assert critic_target is not None, f"{type(self).__name__} bootstraps from targets"
+        with th.no_grad():
+            next_q_values = critic_target(replay_data.next_observations, next_actions)
+        return critic(replay_data.observations, replay_data.actions), next_q_values
 
     def actor_q_value(self, observations: th.Tensor, actions_pi: th.Tensor) -> th.Tensor:
         """The reward value the actor maximises: ``min_i Q_r,i(s, a)`` (SAC's).
@@ -666,4 +741,4 @@ def polyak_update_pairs(pairs: ParameterPairs, tau: float) -> None:
         th._foreach_add_(targets, sources, alpha=tau)
 
 
-__all__ = ["SACBase", "polyak_update_pairs", "twin_critic_loss"]
+__all__ = ["SACBase", "polyak_update_pairs", "twin_critic_loss", "twin_td_loss"]

@@ -39,7 +39,7 @@ from tcl_sb3.sac_lag.base import (
     SACBase,
     _parameter_pairs,
     polyak_update_pairs,
-    twin_critic_loss,
+    twin_td_loss,
 )
 from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
 
@@ -79,7 +79,7 @@ class LagrangianMixin(SACBase):
     """
 
     cost_critic: ContinuousCritic
-    cost_critic_target: ContinuousCritic
+    cost_critic_target: ContinuousCritic | None
 
     def _init_lagrangian(
         self,
@@ -120,13 +120,18 @@ class LagrangianMixin(SACBase):
     def _create_aliases(self) -> None:
         super()._create_aliases()
         cost_critic, cost_critic_target = self.policy.cost_critic, self.policy.cost_critic_target
-        if cost_critic is None or cost_critic_target is None:
+        if cost_critic is None:
             raise ValueError(
                 f"{type(self).__name__} learns cost critics: `n_cost_critics` in "
                 "`policy_kwargs` must be >= 1."
             )
         self.cost_critic, self.cost_critic_target = cost_critic, cost_critic_target
-        self._cost_critic_target_pairs = _parameter_pairs(cost_critic, cost_critic_target)
+        # Cost critics without a target (CrossQ's) have nothing to average
+        self._cost_critic_target_pairs: ParameterPairs | None = (
+            None
+            if cost_critic_target is None
+            else _parameter_pairs(cost_critic, cost_critic_target)
+        )
 
     # ------------------------------------------------------------------ measurements
     def _reset_cost_measurements(self) -> None:
@@ -254,14 +259,13 @@ class LagrangianMixin(SACBase):
         Returns:
             The scalar loss.
         """
-        with th.no_grad():
-            next_cost_q = self._reduce_cost_q(
-                self.cost_critic_target(replay_data.next_observations, next_actions)
-            )
-            target = costs + (1 - replay_data.dones) * self.cost_gamma * next_cost_q
-        return twin_critic_loss(
-            self.cost_critic, replay_data.observations, replay_data.actions, target
+        current_cost_q, next_cost_q = self._critic_predictions(
+            self.cost_critic, self.cost_critic_target, replay_data, next_actions
         )
+        with th.no_grad():
+            next_cost = self._reduce_cost_q(next_cost_q)
+            target = costs + (1 - replay_data.dones) * self.cost_gamma * next_cost
+        return twin_td_loss(current_cost_q, target)
 
     def actor_loss(
         self,
@@ -295,13 +299,25 @@ class LagrangianMixin(SACBase):
         if lam == 0.0:
             return super().actor_loss(observations, actions_pi, log_prob, ent_coef)
         q_pi = self.actor_q_value(observations, actions_pi)
-        cost_q_pi = self._reduce_cost_q(self.cost_critic(observations, actions_pi))
+        cost_q_pi = self.cost_q_value(observations, actions_pi)
         lagrangian = q_pi - lam * cost_q_pi
         return (ent_coef * log_prob - lagrangian).mean() / (1.0 + lam)
 
+    def cost_q_value(self, observations: th.Tensor, actions_pi: th.Tensor) -> th.Tensor:
+        """The cost value the actor's Lagrangian penalises: ``reduce_j Q_c,j(s, a)``.
+
+        Args:
+            observations: States ``s``.
+            actions_pi: ``a ~ pi(.|s)``, differentiable (reparameterised).
+
+        Returns:
+            Values, shape ``(batch, 1)``.
+        """
+        return self._reduce_cost_q(self.cost_critic(observations, actions_pi))
+
     def _update_target_networks(self) -> None:
         super()._update_target_networks()
-        if self.constrained:
+        if self.constrained and self._cost_critic_target_pairs is not None:
             polyak_update_pairs(self._cost_critic_target_pairs, self.tau)
 
     # ------------------------------------------------------------------ persistence

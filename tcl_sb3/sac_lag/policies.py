@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, ClassVar
 
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.policies import ContinuousCritic
+from stable_baselines3.common.policies import BaseModel, BasePolicy, ContinuousCritic
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor, NatureCNN
 from stable_baselines3.common.type_aliases import Schedule
 from stable_baselines3.sac.policies import SACPolicy
@@ -15,7 +15,116 @@ from torch import nn
 from tcl_sb3.common.checks import is_integer
 
 
-class SACLagPolicy(SACPolicy):
+class CostCriticsMixin(BasePolicy):
+    """Cost critics for an off-policy actor-critic policy: ``cost_critic`` and its target.
+
+    Mixed in before the policy class (``class SACLagPolicy(CostCriticsMixin, SACPolicy)``);
+    the policy's ``_build`` calls :meth:`_build_cost_critics` after building its own networks
+    and sets ``n_cost_critics`` before that. The cost critics are SB3
+    :class:`~stable_baselines3.common.policies.ContinuousCritic` networks (the class of
+    :attr:`cost_critic_class`) with the reward critics' architecture and an optimiser of
+    their own, all attributes of the policy so that ``save``/``load`` keep them. They are
+    built from a forked RNG: adding them does not shift the random stream of the networks
+    of the policy they are mixed into.
+    """
+
+    #: The cost critics' class (a critic with ``n_critics`` heads, ``forward(obs, actions)``
+    #: returning one ``(batch, 1)`` tensor per head).
+    cost_critic_class: ClassVar[type[BaseModel]] = ContinuousCritic
+    #: Whether the cost critics have a Polyak-averaged target copy.
+    cost_critic_has_target: ClassVar[bool] = True
+    #: Keys of ``critic_kwargs`` the cost critics do not take (e.g. TQC's ``n_quantiles``).
+    cost_critic_ignored_kwargs: ClassVar[tuple[str, ...]] = ()
+
+    n_cost_critics: int
+    share_features_extractor: bool
+    critic_kwargs: dict[str, Any]
+    cost_critic: Any
+    cost_critic_target: Any
+
+    def _build_cost_critics(self, lr_schedule: Schedule) -> None:
+        """Build ``cost_critic``, its optimiser and ``cost_critic_target`` (or ``None``)."""
+        self._training_mode_modules: tuple[nn.Module, ...] | None = None
+        if self.n_cost_critics == 0:
+            self.cost_critic = self.cost_critic_target = None
+            return
+        # A forked RNG: SACLag(cost_limit=None) reproduces SB3's SAC bit for bit under the
+        # same seed (tests/test_sac_lag_run.py checks it)
+        shared = self.share_features_extractor
+        with th.random.fork_rng(devices=[]):
+            actor_features = self.get_submodule("actor.features_extractor")
+            assert isinstance(actor_features, BaseFeaturesExtractor)
+            cost_critic = self.make_cost_critic(actor_features if shared else None)
+            cost_critic_target = (
+                self.make_cost_critic(None) if self.cost_critic_has_target else None
+            )
+        if cost_critic_target is not None:
+            cost_critic_target.load_state_dict(cost_critic.state_dict())
+            cost_critic_target.set_training_mode(False)
+        # As for the reward critics: a shared features extractor is trained by the actor only
+        cost_critic_parameters = [
+            param
+            for name, param in cost_critic.named_parameters()
+            if not (shared and "features_extractor" in name)
+        ]
+        cost_critic.optimizer = self.optimizer_class(
+            cost_critic_parameters,
+            lr=lr_schedule(1),  # type: ignore[call-arg]
+            **self.optimizer_kwargs,
+        )
+        self.cost_critic, self.cost_critic_target = cost_critic, cost_critic_target
+
+    def make_cost_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> Any:
+        """Create a cost critic: the critics' architecture with ``n_cost_critics`` heads.
+
+        Args:
+            features_extractor: A features extractor to share (``None``: a new one).
+
+        Returns:
+            The cost critic (a :attr:`cost_critic_class`), on the policy's device.
+        """
+        kwargs = {
+            key: value
+            for key, value in self.critic_kwargs.items()
+            if key not in self.cost_critic_ignored_kwargs
+        }
+        kwargs = self._update_features_extractor(
+            {**kwargs, "n_critics": self.n_cost_critics}, features_extractor
+        )
+        return self.cost_critic_class(**kwargs).to(self.device)
+
+    def set_training_mode(self, mode: bool) -> None:
+        """Put the actor, critics and cost critics in training or evaluation mode.
+
+        The modules SB3's policy switches (actor and critics, not their targets) and the
+        cost critics, with the same effect as ``nn.Module.train``. SB3 calls this two or
+        three times per env step (rollout, ``predict``, ``train``), and ``Module.train``
+        walks every submodule through ``nn.Module.__setattr__``, which costs more than a
+        cost critic's forward pass at SAC's network sizes: the modules are gathered once
+        and, when none overrides ``train``, their flags are set directly.
+
+        Args:
+            mode: ``True`` for training mode (batch norm, dropout), ``False`` for evaluation.
+        """
+        modules = self._training_mode_modules
+        if modules is None:
+            roots: list[nn.Module] = [self.get_submodule("actor"), self.get_submodule("critic")]
+            if self.cost_critic is not None:
+                roots.append(self.cost_critic)
+            gathered = {id(m): m for root in roots for m in root.modules()}
+            if all(type(m).train is nn.Module.train for m in gathered.values()):
+                modules = self._training_mode_modules = tuple(gathered.values())
+        if modules is None:  # a module overrides train(): take the slow, general path
+            super().set_training_mode(mode)
+            if self.cost_critic is not None:
+                self.cost_critic.set_training_mode(mode)
+            return
+        for module in modules:
+            module.__dict__["training"] = mode
+        self.__dict__["training"] = mode
+
+
+class SACLagPolicy(CostCriticsMixin, SACPolicy):
     """SAC's policy (actor, reward critics and their targets) with optional cost critics.
 
     The cost critics ``Q_c`` are SB3 :class:`~stable_baselines3.common.policies.ContinuousCritic`
@@ -103,47 +212,7 @@ class SACLagPolicy(SACPolicy):
 
     def _build(self, lr_schedule: Schedule) -> None:
         super()._build(lr_schedule)
-        if self.n_cost_critics == 0:
-            self.cost_critic = self.cost_critic_target = None
-            return
-        # Build the cost critics from a forked RNG: adding them does not shift the random
-        # stream of SAC's part, so SACLag(cost_limit=None) reproduces SB3's SAC bit for bit
-        # under the same seed (tests/test_sac_lag_run.py checks it).
-        with th.random.fork_rng(devices=[]):
-            cost_critic = self.make_cost_critic(
-                self.actor.features_extractor if self.share_features_extractor else None
-            )
-            cost_critic_target = self.make_cost_critic(None)
-        cost_critic_target.load_state_dict(cost_critic.state_dict())
-        # As for SAC's critics: a shared features extractor is trained by the actor only
-        cost_critic_parameters = [
-            param
-            for name, param in cost_critic.named_parameters()
-            if not (self.share_features_extractor and "features_extractor" in name)
-        ]
-        cost_critic.optimizer = self.optimizer_class(
-            cost_critic_parameters,
-            lr=lr_schedule(1),  # type: ignore[call-arg]
-            **self.optimizer_kwargs,
-        )
-        cost_critic_target.set_training_mode(False)
-        self.cost_critic, self.cost_critic_target = cost_critic, cost_critic_target
-
-    def make_cost_critic(
-        self, features_extractor: BaseFeaturesExtractor | None = None
-    ) -> ContinuousCritic:
-        """Create a cost critic: the critics' architecture with ``n_cost_critics`` heads.
-
-        Args:
-            features_extractor: A features extractor to share (``None``: a new one).
-
-        Returns:
-            The cost critic, on the policy's device.
-        """
-        critic_kwargs = self._update_features_extractor(
-            {**self.critic_kwargs, "n_critics": self.n_cost_critics}, features_extractor
-        )
-        return ContinuousCritic(**critic_kwargs).to(self.device)
+        self._build_cost_critics(lr_schedule)
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
@@ -152,25 +221,6 @@ class SACLagPolicy(SACPolicy):
             share_features_extractor=self.share_features_extractor,
         )
         return data
-
-    def set_training_mode(self, mode: bool) -> None:
-        """Put the actor, critics and cost critics in training or evaluation mode.
-
-        SB3 calls this two or three times per env step (rollout, ``predict``, ``train``);
-        walking every submodule each time costs more than a cost critic's forward pass, so
-        a call that changes nothing returns at once.
-
-        Args:
-            mode: ``True`` for training mode (batch norm, dropout), ``False`` for evaluation.
-        """
-        modules = [self.actor, self.critic]
-        if self.cost_critic is not None:
-            modules.append(self.cost_critic)
-        if self.training == mode and all(module.training == mode for module in modules):
-            return
-        super().set_training_mode(mode)
-        if self.cost_critic is not None:
-            self.cost_critic.set_training_mode(mode)
 
 
 class CnnPolicy(SACLagPolicy):
