@@ -83,7 +83,6 @@ def load_demonstrations(env_id: str) -> list[TrajectoryLike]:
     return load(directory / "trajectories")
 
 
-
 def resolve_demonstrations(
     demonstrations: Demonstrations | None, env_id: str | None, method: str
 ) -> Demonstrations:
@@ -111,6 +110,7 @@ def resolve_demonstrations(
             f"of imitation Trajectory objects, or Transitions). Shipped ones exist for {shipped}."
         )
     return load_demonstrations(env_id)
+
 
 def demonstration_record(env_id: str) -> dict[str, Any]:
     """How the shipped demonstrations of ``env_id`` were made (expert, seeds, rates)."""
