@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 LAYERS: tuple[tuple[str, ...], ...] = (
     ("tcl_sb3.common",),  # shared pieces: constraint files, reward nets, checks, costs
     ("tcl_sb3.demonstrations",),
-    ("tcl_sb3.sac_lag",),
+    ("tcl_sb3.sac_lag", "tcl_sb3.tqc_lag", "tcl_sb3.crossq_lag"),  # the constrained learners
     ("tcl_sb3.tcl", "tcl_sb3.baselines"),  # the constraint learners and their registry
     ("tcl_sb3.transfer", "tcl_sb3.evaluation", "tcl_sb3.experts", "tcl_sb3.pipeline"),
     ("tcl_sb3.benchmark",),

@@ -198,7 +198,7 @@ class SACBase(AtomicSaveMixin, SAC):
         self.ep_cost_buffer: deque[float] | None = None
         self._running_episode_costs = np.zeros(0, dtype=np.float64)  # sized by _setup_learn
         # Mean of the losses of the last train() call, read at log time (no per-step sync)
-        self._last_train_stats: tuple[tuple[str, ...], th.Tensor] | None = None
+        self._last_train_stats: dict[str, th.Tensor] | None = None
         # Prior transitions as arrays (saved with the model): observations before and after
         # each step, actions normalised to [-1, 1] as SB3 stores the agent's, dones, and
         # the rewards and costs of label_demonstrations
@@ -376,9 +376,10 @@ class SACBase(AtomicSaveMixin, SAC):
         """Record the cost statistics and the last losses, then write SB3's logs."""
         if self.ep_cost_buffer:
             self.logger.record("rollout/ep_cost_mean", safe_mean(list(self.ep_cost_buffer)))
-        if self._last_train_stats is not None:
-            names, values = self._last_train_stats
-            for name, value in zip(names, values.tolist(), strict=True):
+        if self._last_train_stats:
+            names = list(self._last_train_stats)
+            values = th.stack(list(self._last_train_stats.values())).tolist()
+            for name, value in zip(names, values, strict=True):
                 self.logger.record(f"train/{name}", value)
         super().dump_logs()
 
@@ -435,9 +436,12 @@ class SACBase(AtomicSaveMixin, SAC):
 
         self._n_updates += gradient_steps
         self.logger.record("train/n_updates", self._n_updates, exclude="tensorboard")
-        if stats:  # logged by dump_logs: no host-device sync per gradient step
-            means = th.stack([th.stack(values).mean() for values in stats.values()])
-            self._last_train_stats = (tuple(stats), means)
+        # Logged by dump_logs (no host-device sync per gradient step); a loss this call did
+        # not compute (a delayed actor update) keeps its last value
+        self._last_train_stats = {
+            **(self._last_train_stats or {}),
+            **{name: th.stack(values).mean() for name, values in stats.items()},
+        }
 
     def _actor_update_due(self, update: int) -> bool:
         """Hook: whether gradient step number ``update`` (from 1) updates the actor (always).
