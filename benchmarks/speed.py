@@ -1,4 +1,4 @@
-"""Speed: env steps/s of the learners (SACLag next to SB3's SAC) and of the environments.
+"""Speed: env steps/s of the learners (the constrained ones next to SB3's SAC) and of the envs.
 
 Three sub-commands, each printing a markdown table (``--out FILE.json`` also writes the rows
 with the command and the hardware: CPU model and signature, package versions)::
@@ -7,15 +7,20 @@ with the command and the hardware: CPU model and signature, package versions)::
     python benchmarks/speed.py envs --steps 10000
     python benchmarks/speed.py panda --steps 2000
 
-``learners``: SACLag and SB3's SAC train on Pendulum-v1 with a synthetic cost
-(``info["cost"] = 1[|theta_dot| > 4]``, :class:`tcl_sb3.common.envs.CostWrapper`; SAC
-ignores it), with the same network (``--net-arch``, default [64, 64]), batch size (256),
-steps and one torch thread; runs alternate which algorithm goes first, and the medians are
-reported. Speed is env steps per second of ``learn()`` from the first training step on
-(the ``learning_starts`` warm-up is not timed). SACLag runs with ``cost_limit=0`` and
-``lambda = 1`` from the start, so its cost term is on at every step (its worst case).
-``--optimizer defaults`` compares each as shipped (SB3's SAC: PyTorch's per-tensor Adam
-loop on CPU; SACLag: fused Adam); ``loop`` and ``fused`` give both the same Adam.
+``learners``: SB3's SAC and the constrained learners (``--algos``: SACLag, TQCLag,
+CrossQLag) train on ``--env`` (default ``TCL/WallFollow-v0``, whose ``info["cost"]`` SAC
+ignores; ``Pendulum-v1`` gets a synthetic cost ``1[|theta_dot| > 4]`` through
+:class:`tcl_sb3.common.envs.CostWrapper`), with the same network (``--net-arch``, default
+[64, 64] for the actor and every critic), batch size (256), steps, one gradient step per
+env step and one torch thread; each repeat rotates which learner goes first, and the
+medians and per-repeat ratios to SAC are reported. Each learner keeps its own algorithm's
+other defaults (TQC: 2 critics x 25 quantiles; CrossQ: batch-renorm critics without
+targets, an actor update every 3 critic updates). Speed is env steps per second of
+``learn()`` from the first training step on (the ``learning_starts`` warm-up is not
+timed). The constrained learners run with ``cost_limit=0`` and ``lambda = 1`` from the
+start, so their cost term is on at every step (the worst case). ``--optimizer defaults``
+compares each as shipped (SB3's SAC: PyTorch's per-tensor Adam loop on CPU; the
+constrained learners: fused Adam); ``loop`` and ``fused`` give all the same Adam.
 
 ``envs``: each 2D env on its demonstration scenario, uniform random actions, reset every
 100 steps: steps/s of the bare env (``env.unwrapped.step``) and through ``gym.make``'s
@@ -106,13 +111,27 @@ OPTIMIZERS: dict[str, tuple[dict[str, Any] | None, dict[str, Any] | None]] = {
 }
 
 
+#: --algos: the learners ``learners`` can time, SB3's SAC first (the reference).
+LEARNERS = ("SAC", "SACLag", "TQCLag", "CrossQLag")
+
+
+def make_learner_env(env_id: str) -> gym.Env[Any, Any]:
+    """``env_id`` made by gymnasium; Pendulum-v1 gets the synthetic cost of the docstring."""
+    from tcl_sb3.common.envs import CostWrapper
+
+    env = gym.make(env_id)
+    if env_id == "Pendulum-v1":
+        return CostWrapper(env, lambda obs, action: float(abs(obs[2]) > 4.0))
+    return env
+
+
 def learner_speed(algo: str, args: argparse.Namespace, seed: int) -> float:
-    """Env steps/s of one training run of ``algo`` (``"SAC"`` or ``"SACLag"``)."""
+    """Env steps/s of one training run of ``algo`` (one of :data:`LEARNERS`)."""
     from stable_baselines3 import SAC
+    from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.callbacks import BaseCallback
 
-    from tcl_sb3 import SACLag
-    from tcl_sb3.common.envs import CostWrapper
+    from tcl_sb3 import CrossQLag, SACLag, TQCLag
 
     class TrainingClock(BaseCallback):
         """Times the steps from ``learning_starts`` on (when training runs)."""
@@ -128,7 +147,7 @@ def learner_speed(algo: str, args: argparse.Namespace, seed: int) -> float:
                 self.start, self.start_step = self.clock(), self.num_timesteps
             return True
 
-    env = CostWrapper(gym.make("Pendulum-v1"), lambda obs, action: float(abs(obs[2]) > 4.0))
+    env = make_learner_env(args.env)
     optimizer_kwargs = OPTIMIZERS[args.optimizer][0 if algo == "SAC" else 1]
     policy_kwargs: dict[str, Any] = {"net_arch": args.net_arch}
     if optimizer_kwargs is not None:
@@ -140,17 +159,19 @@ def learner_speed(algo: str, args: argparse.Namespace, seed: int) -> float:
         seed=seed,
         device="cpu",
     )
-    model: SAC
+    constraint: dict[str, Any] = dict(
+        cost_limit=args.cost_limit, initial_lagrange_multiplier=args.initial_lambda
+    )
+    model: BaseAlgorithm
     if algo == "SAC":
         model = SAC("MlpPolicy", env, **common)
+    elif algo == "SACLag":
+        model = SACLag("MlpPolicy", env, **constraint, **common)
+    elif algo == "TQCLag":
+        model = TQCLag("MlpPolicy", env, **constraint, **common)
     else:
-        model = SACLag(
-            "MlpPolicy",
-            env,
-            cost_limit=args.cost_limit,
-            initial_lagrange_multiplier=args.initial_lambda,
-            **common,
-        )
+        assert algo == "CrossQLag", algo
+        model = CrossQLag("MlpPolicy", env, **constraint, **common)
     clock = TrainingClock()
     model.learn(args.steps, callback=clock)
     assert clock.start is not None, "training never started: --steps <= --learning-starts"
@@ -161,25 +182,37 @@ def learners(args: argparse.Namespace) -> dict[str, Any]:
     import torch
 
     torch.set_num_threads(args.threads)
-    speeds: dict[str, list[float]] = {"SAC": [], "SACLag": []}
+    algos = ["SAC", *(a for a in args.algos if a != "SAC")]
+    speeds: dict[str, list[float]] = {algo: [] for algo in algos}
     for repeat in range(args.repeats):
-        for algo in ("SAC", "SACLag") if repeat % 2 == 0 else ("SACLag", "SAC"):
+        # Each repeat rotates which learner goes first (the cores' load drifts)
+        shift = repeat % len(algos)
+        for algo in algos[shift:] + algos[:shift]:
             speeds[algo].append(learner_speed(algo, args, seed=repeat))
-            print(f"repeat {repeat} {algo:7s} {speeds[algo][-1]:7.1f} steps/s", flush=True)
-    ratios = [lag / sac for lag, sac in zip(speeds["SACLag"], speeds["SAC"], strict=True)]
-    sac, lag = statistics.median(speeds["SAC"]), statistics.median(speeds["SACLag"])
+            print(f"repeat {repeat} {algo:9s} {speeds[algo][-1]:7.1f} steps/s", flush=True)
+    ratios = {
+        algo: [x / sac for x, sac in zip(speeds[algo], speeds["SAC"], strict=True)]
+        for algo in algos
+    }
+    medians = {algo: statistics.median(values) for algo, values in speeds.items()}
     print_table(
-        ["`--optimizer`", "SAC steps/s", "SACLag steps/s", "ratio (per repeat)"],
+        ["learner", "steps/s (median)", "steps/s (per repeat)", "/ SAC (median)",
+         "/ SAC (per repeat)"],
         [
-            [
-                args.optimizer,
-                f"{sac:.1f}",
-                f"{lag:.1f}",
-                f"{lag / sac:.3f} ({', '.join(f'{r:.3f}' for r in ratios)})",
-            ]
+            [algo, f"{medians[algo]:.1f}", ", ".join(f"{x:.1f}" for x in speeds[algo]),
+             f"{statistics.median(ratios[algo]):.3f}",
+             ", ".join(f"{r:.3f}" for r in ratios[algo])]
+            for algo in algos
         ],
-    )
-    return {"speeds": speeds, "median_sac": sac, "median_saclag": lag, "ratios": ratios}
+    )  # fmt: skip
+    return {
+        "env": args.env,
+        "optimizer": args.optimizer,
+        "speeds": speeds,
+        "medians": medians,
+        "ratios_to_sac": ratios,
+        "median_ratio_to_sac": {algo: statistics.median(r) for algo, r in ratios.items()},
+    }
 
 
 # ---------------------------------------------------------------------- envs
@@ -347,7 +380,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
 
-    p = sub.add_parser("learners", help="SACLag next to SB3's SAC: training steps/s")
+    p = sub.add_parser("learners", help="the constrained learners next to SB3's SAC: steps/s")
+    p.add_argument("--env", default="TCL/WallFollow-v0", help="env id (info['cost'])")
+    p.add_argument(
+        "--algos", nargs="+", choices=LEARNERS, default=list(LEARNERS), help="learners to time"
+    )
     p.add_argument("--steps", type=int, default=3000, help="env steps per run")
     p.add_argument("--repeats", type=int, default=3, help="runs of each algorithm")
     p.add_argument("--learning-starts", type=int, default=100)
@@ -357,9 +394,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         "--cost-limit",
         type=float,
         default=0.0,
-        help="SACLag's per-step limit (0: lambda never decreases, the cost term is always on)",
+        help="the per-step limit (0: lambda never decreases, the cost term is always on)",
     )
-    p.add_argument("--initial-lambda", type=float, default=1.0, help="SACLag's initial multiplier")
+    p.add_argument("--initial-lambda", type=float, default=1.0, help="the initial multiplier")
     p.add_argument("--threads", type=int, default=1, help="torch threads")
     p.add_argument("--optimizer", choices=tuple(OPTIMIZERS), default="defaults")
     p.add_argument(
