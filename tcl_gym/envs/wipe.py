@@ -240,9 +240,8 @@ class WipeEnv(ConstrainedEnv):
     #: The paper defines R_p "with a feature d only": the norm of the task features.
     task_feature_transform: ClassVar[str] = "norm"
     #: The constraint's inputs, the feature the paper's force constraint is defined on: the
-    #: normal force. Before 2026-12-14 also the bar's two velocities, which let the threshold
-    #: be set by a fast demonstration step and admitted forces down to about 0.75 N
-    #: (docs/results.md, "Which inputs Wipe's constraint should read").
+    #: normal force. Read by FC and, by default, by TCL's constraint
+    #: (``constraint_obs_indices=None``).
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (4,)
 
     test_scenarios: ClassVar[tuple[str, ...]] = ("sinusoidal",)
