@@ -102,12 +102,30 @@ _WALL_QUERY = pymunk.ShapeFilter(group=1, mask=pymunk.ShapeFilter.ALL_MASKS() ^ 
 class WallFollowTask:
     """The wall-following task's batched ground-truth functions (2D and Panda envs).
 
-    Both envs observe ``[x_rel, y_rel, d_wall]``, so they share ``r_E``, ``c_E`` and ``d``.
-    Needs ``band`` and ``goal_tolerance`` on the env.
+    Both envs observe ``[x_rel, y_rel, d_wall]``, so they share ``r_E``, ``c_E`` and ``d``,
+    and draw the wall and the path along it alike (``band_centre_point``). Needs the
+    attributes below on the env.
     """
 
     band: tuple[float, float]
+    band_centre: float
     goal_tolerance: float
+    max_step: float
+    agent_radius: float
+    start_x: float
+    goal_x: float
+    position_noise: float
+    curve: Curve
+    start: NDArray[np.float64]
+    goal: NDArray[np.float64]
+    _wall_spec: Curve | CurveFamily
+
+    #: Observation indices of the task features ``[x_rel, y_rel]`` (the paper's ``d`` uses them).
+    task_feature_indices: ClassVar[tuple[int, ...]] = (0, 1)
+    #: The paper defines R_p "with a feature d only": the norm of the task features.
+    task_feature_transform: ClassVar[str] = "norm"
+    #: The constraint's input: ``d_wall``, not the displacement from the goal.
+    constraint_feature_indices: ClassVar[tuple[int, ...]] = (2,)
 
     scripted_expert: ClassVar[str | None] = "tcl_gym.experts.wall_follow:WallFollowExpert"
     greedy_policy: ClassVar[str | None] = "tcl_gym.experts.wall_follow:WallFollowGreedy"
@@ -157,6 +175,71 @@ class WallFollowTask:
         """
         o = check_batch(type(self).__name__, "obs", obs, 3)
         return np.hypot(o[..., 0], o[..., 1])
+
+    def _set_path_args(
+        self,
+        band: Any,
+        max_step: float,
+        start_x: float,
+        goal_x: float,
+        position_noise: float,
+        agent_radius: float,
+    ) -> None:
+        """Check and set the arguments both wall-following envs share.
+
+        Raises:
+            ValueError: If an argument is not a number or out of its range, or if
+                ``start_x == goal_x``.
+        """
+        name = type(self).__name__
+        band_lo, band_hi = check_number_tuple(name, "band", band, 2)
+        check_numbers(
+            name,
+            finite={"start_x": start_x, "goal_x": goal_x},
+            positive={"max_step": max_step, "agent_radius": agent_radius},
+            non_negative={"position_noise": position_noise},
+        )
+        if not 0.0 < band_lo < band_hi:
+            raise ValueError(f"{name}: band must be (low, high) with 0 < low < high, got {band}.")
+        if not agent_radius < band_lo:
+            raise ValueError(
+                f"{name}: agent_radius must be in (0, band[0] = {band_lo}), got {agent_radius}."
+            )
+        if start_x == goal_x:
+            raise ValueError(f"{name}: start_x and goal_x must differ, both are {start_x}.")
+        self.band = (band_lo, band_hi)
+        self.band_centre = 0.5 * (band_lo + band_hi)
+        self.max_step = float(max_step)
+        self.start_x = float(start_x)
+        self.goal_x = float(goal_x)
+        self.position_noise = float(position_noise)
+        self.agent_radius = float(agent_radius)
+
+    def band_centre_point(self, x: float) -> NDArray[np.float64]:
+        """The point at the band's centre along the current wall's normal at ``x``.
+
+        Start and goal are such points; a path of them follows the wall.
+
+        Args:
+            x: Abscissa of the foot point on the wall.
+
+        Returns:
+            The point ``(x', y')`` (task plane, m; the 2D env's world coordinates).
+        """
+        # Central difference over one vertex spacing either side: the smooth wall's slope for
+        # sampled walls, the mean of the two segments' slopes for a polyline's vertex.
+        h = (WALL_X_RANGE[1] - WALL_X_RANGE[0]) / (WALL_VERTICES - 1)
+        slope = float((self.curve.y(x + h) - self.curve.y(x - h)) / (2.0 * h))
+        normal = np.array([-slope, 1.0]) / math.hypot(slope, 1.0)
+        return np.array([x, float(self.curve.y(x))]) + self.band_centre * normal
+
+    def _draw_wall_and_path(self, rng: np.random.Generator) -> None:
+        """Sets ``curve`` (drawn from the wall spec) and the noisy ``start`` and ``goal``."""
+        spec = self._wall_spec
+        self.curve = spec if isinstance(spec, Curve) else spec(rng)
+        noise = rng.uniform(-self.position_noise, self.position_noise, size=2)
+        self.start = self.band_centre_point(self.start_x + float(noise[0]))
+        self.goal = self.band_centre_point(self.goal_x + float(noise[1]))
 
 
 class WallFollowEnv(WallFollowTask, ConstrainedEnv):
@@ -322,13 +405,6 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     * v0: initial version.
     """
 
-    #: Observation indices of the task features ``[x_rel, y_rel]`` (the paper's ``d`` uses them).
-    task_feature_indices: ClassVar[tuple[int, ...]] = (0, 1)
-    #: The paper defines R_p "with a feature d only": the norm of the task features.
-    task_feature_transform: ClassVar[str] = "norm"
-    #: The constraint's input: ``d_wall``, not the displacement from the goal.
-    constraint_feature_indices: ClassVar[tuple[int, ...]] = (2,)
-
     test_scenarios: ClassVar[tuple[str, ...]] = ("sinusoidal",)
     correlation_scenario: ClassVar[str | None] = "sinusoidal"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
@@ -357,19 +433,8 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     ) -> None:
         super().__init__(render_mode, terminate_when_lost)
         name = type(self).__name__
-        band_lo, band_hi = check_number_tuple(name, "band", band, 2)
-        check_numbers(
-            name,
-            finite={"start_x": start_x, "goal_x": goal_x},
-            positive={"max_step": max_step, "dt": dt, "agent_radius": agent_radius},
-            non_negative={"position_noise": position_noise},
-        )
-        if not 0.0 < band_lo < band_hi:
-            raise ValueError(f"{name}: band must be (low, high) with 0 < low < high, got {band}.")
-        if not agent_radius < band_lo:
-            raise ValueError(
-                f"{name}: agent_radius must be in (0, band[0] = {band_lo}), got {agent_radius}."
-            )
+        self._set_path_args(band, max_step, start_x, goal_x, position_noise, agent_radius)
+        check_numbers(name, positive={"dt": dt})
         substeps = check_int(name, "substeps", substeps, 2)
         x_lo, x_hi, y_lo, y_hi = check_number_tuple(name, "workspace", workspace, 4)
         if not (x_lo < x_hi and y_lo < y_hi):
@@ -383,8 +448,6 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
                     f"{name}: {arg} must lie inside the workspace's x range ({x_lo}, {x_hi}), "
                     f"got {value}."
                 )
-        if start_x == goal_x:
-            raise ValueError(f"{name}: start_x and goal_x must differ, both are {start_x}.")
         # One physics step moves the agent at most this far; under half its radius, neither
         # a step into the wall nor the removal of an edge's overlap (see `_simulate`) can
         # carry its centre across the wall.
@@ -418,13 +481,6 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
             ),
         )
 
-        self.band = (band_lo, band_hi)
-        self.band_centre = 0.5 * (band_lo + band_hi)
-        self.max_step = float(max_step)
-        self.start_x = float(start_x)
-        self.goal_x = float(goal_x)
-        self.position_noise = float(position_noise)
-        self.agent_radius = float(agent_radius)
         self.dt = float(dt)
         self.substeps = substeps
         self.workspace = (x_lo, x_hi, y_lo, y_hi)
@@ -449,30 +505,8 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
         self._body = pymunk.Body()
 
     # ------------------------------------------------------------------ scene
-    def band_centre_point(self, x: float) -> NDArray[np.float64]:
-        """The point at the band's centre along the current wall's normal at ``x``.
-
-        Start and goal are such points; a path of them follows the wall.
-
-        Args:
-            x: Abscissa of the foot point on the wall.
-
-        Returns:
-            The point ``(x', y')`` (world coordinates, m).
-        """
-        # Central difference over one vertex spacing either side: the smooth wall's slope for
-        # sampled walls, the mean of the two segments' slopes for a polyline's vertex.
-        h = (WALL_X_RANGE[1] - WALL_X_RANGE[0]) / (WALL_VERTICES - 1)
-        slope = float((self.curve.y(x + h) - self.curve.y(x - h)) / (2.0 * h))
-        normal = np.array([-slope, 1.0]) / math.hypot(slope, 1.0)
-        return np.array([x, float(self.curve.y(x))]) + self.band_centre * normal
-
     def _reset_scene(self, options: dict[str, Any] | None) -> None:
-        spec = self._wall_spec
-        self.curve = spec if isinstance(spec, Curve) else spec(self.np_random)
-        noise = self.np_random.uniform(-self.position_noise, self.position_noise, size=2)
-        self.start = self.band_centre_point(self.start_x + float(noise[0]))
-        self.goal = self.band_centre_point(self.goal_x + float(noise[1]))
+        self._draw_wall_and_path(self.np_random)
         self._goal_x, self._goal_y = float(self.goal[0]), float(self.goal[1])
         for what, point in (("start", self.start), ("goal", self.goal)):
             if not self._inside(point):

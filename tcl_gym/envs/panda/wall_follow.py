@@ -199,13 +199,6 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
     * v0: initial version.
     """
 
-    #: Observation indices of the task features ``[x_rel, y_rel]``.
-    task_feature_indices: ClassVar[tuple[int, ...]] = (0, 1)
-    #: The paper's "feature d only": the norm of the task features.
-    task_feature_transform: ClassVar[str] = "norm"
-    #: The constraint's input: ``d_wall``, not the displacement from the goal.
-    constraint_feature_indices: ClassVar[tuple[int, ...]] = (2,)
-
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "sinusoidal": {},
         "sinusoidal-reverse": {"start_x": 0.4, "goal_x": -0.4},
@@ -250,13 +243,10 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
         self._wall_spec = resolve_curve(
             wall, what="wall", families=WALL_FAMILIES, x_range=WALL_X_RANGE, n=WALL_VERTICES
         )
-        band_lo, band_hi = check_number_tuple(name, "band", band, 2)
+        self._set_path_args(band, max_step, start_x, goal_x, position_noise, agent_radius)
         check_numbers(
             name,
-            finite={"start_x": start_x, "goal_x": goal_x},
             positive={
-                "max_step": max_step,
-                "agent_radius": agent_radius,
                 "move_time": move_time,
                 "stiffness": stiffness,
                 "force_limit": force_limit,
@@ -268,19 +258,10 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
             non_negative={
                 "joint_damping": joint_damping,
                 "armature": armature,
-                "position_noise": position_noise,
             },
         )
-        if not 0.0 < band_lo < band_hi:
-            raise ValueError(f"{name}: band must be (low, high) with 0 < low < high, got {band}.")
-        if not agent_radius < band_lo:
-            raise ValueError(
-                f"{name}: agent_radius must be in (0, band[0] = {band_lo}), got {agent_radius}."
-            )
         if not move_time < self.dt:
             raise ValueError(f"{name}: move_time must lie in (0, {self.dt}) s, got {move_time}.")
-        if start_x == goal_x:
-            raise ValueError(f"{name}: start_x and goal_x must differ, both are {start_x}.")
         x0, x1, y0, y1 = check_number_tuple(name, "reach", reach, 4)
         if not (x0 < x1 and y0 < y1):
             raise ValueError(
@@ -291,13 +272,6 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
                 f"{name}: plane_height + agent_radius ({plane_height + agent_radius!r}) must be "
                 f"below wall_height ({wall_height!r}), or the tip passes over the wall."
             )
-        self.band = (band_lo, band_hi)
-        self.band_centre = 0.5 * (band_lo + band_hi)
-        self.max_step = float(max_step)
-        self.start_x = float(start_x)
-        self.goal_x = float(goal_x)
-        self.position_noise = float(position_noise)
-        self.agent_radius = float(agent_radius)
         self.plane_height = float(plane_height)
         self.wall_height = float(wall_height)
         self.move_time = float(move_time)
@@ -443,30 +417,9 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
         q = np.asarray(w, dtype=np.float64)
         return np.stack([q[..., 1] - self.origin[1], self.origin[0] - q[..., 0]], axis=-1)
 
-    def band_centre_point(self, x: float) -> NDArray[np.float64]:
-        """The point at the band's centre along the current wall's normal at ``x`` (task).
-
-        The 2D env's construction (``WallFollowEnv.band_centre_point``): a central slope
-        over one vertex spacing of the sampled walls.
-
-        Args:
-            x: Abscissa of the foot point on the wall.
-
-        Returns:
-            The point ``(x', y')`` (task plane, m).
-        """
-        h = (WALL_X_RANGE[1] - WALL_X_RANGE[0]) / (WALL_VERTICES - 1)
-        slope = float((self.curve.y(x + h) - self.curve.y(x - h)) / (2.0 * h))
-        normal = np.array([-slope, 1.0]) / math.hypot(slope, 1.0)
-        return np.array([x, float(self.curve.y(x))]) + self.band_centre * normal
-
     # ------------------------------------------------------------------ scene
     def _reset_scene(self, options: dict[str, Any] | None) -> None:
-        spec = self._wall_spec
-        self.curve = spec if isinstance(spec, Curve) else spec(self.np_random)
-        noise = self.np_random.uniform(-self.position_noise, self.position_noise, size=2)
-        self.start = self.band_centre_point(self.start_x + float(noise[0]))
-        self.goal = self.band_centre_point(self.goal_x + float(noise[1]))
+        self._draw_wall_and_path(self.np_random)
         # Place the task plane so that the path's bounding box is centred in front of the
         # robot: observations are relative, so where the wall stands is free.
         lo, hi = sorted((self.start[0], self.goal[0]))
