@@ -29,6 +29,8 @@ from tcl_sb3.evaluation import evaluate
 from tcl_sb3.sac_lag import SACLag
 from tcl_sb3.transfer import RewardDecompositionWrapper, load_constraint, transfer
 
+from .test_hyperparameter_checks import FC_ARGUMENTS
+
 ENV_ID = "TCL/WallFollow-v0"
 
 SAC_TINY: dict[str, Any] = dict(
@@ -38,12 +40,8 @@ SAC_TINY: dict[str, Any] = dict(
 TINY: dict[str, dict[str, Any]] = {
     "tcl": dict(
         **SAC_TINY,
-        reward_net_arch=(16, 16),
-        task_reward_net_arch=(8,),
-        reward_batch_size=32,
-        rd_batch_size=16,
-        rd_uniform_samples=4,
-        rd_policy_samples=4,
+        reward_learning={"net_arch": (16, 16), "task_net_arch": (8,), "batch_size": 32},
+        decomposition={"batch_size": 16, "uniform_samples": 4, "policy_samples": 4},
     ),
     "gc": dict(
         reward_net_arch=(16, 16),
@@ -74,6 +72,11 @@ TINY: dict[str, dict[str, Any]] = {
     ),
 }
 
+
+#: SACLag's arguments of a tiny transfer.
+TRANSFER_TINY: dict[str, Any] = dict(
+    learning_starts=50, batch_size=16, buffer_size=500, policy_kwargs=dict(net_arch=[8, 8])
+)
 
 #: Env steps of the tiny runs (TCL's iteration is the slowest; FC takes none).
 STEPS = {"tcl": 100, "gc": 150, "ac": 150, "icl_soft": 150, "fc": 0, "icrl": 150}
@@ -134,15 +137,7 @@ def test_learned_constraint_transfers_and_round_trips(name: str, tmp_path: Path)
 
     # The same transfer step for every method (from the file; the object works as well)
     model = transfer(
-        path,
-        ENV_ID,
-        {"wall": "sinusoidal"},
-        total_timesteps=60,
-        seed=0,
-        learning_starts=50,
-        batch_size=16,
-        buffer_size=500,
-        policy_kwargs=dict(net_arch=[8, 8]),
+        path, ENV_ID, {"wall": "sinusoidal"}, total_timesteps=60, seed=0, **TRANSFER_TINY
     )
     assert isinstance(model, SACLag) and model.num_timesteps == 60
     wrapped = RewardDecompositionWrapper(gym.make(ENV_ID), constraint)
@@ -205,10 +200,9 @@ def _check_known_answer(model: Any, margin: float) -> None:
     assert gap > margin, gap
 
 
-def test_icrl_learns_the_forbidden_actions() -> None:
-    from tcl_sb3.baselines import ICRL
-
-    model = ICRL(
+def _learned_cost_sac_lag(cls: Any) -> Any:
+    """ICRL or ICL-Soft on the toy problem, with the same constraint net and budget."""
+    return cls(
         "MlpPolicy",
         ActionThresholdEnv(),
         toy_demonstrations(),
@@ -219,33 +213,27 @@ def test_icrl_learns_the_forbidden_actions() -> None:
         seed=0,
         **TOY_SAC,
     )
-    _check_known_answer(model, margin=0.3)  # c = 1 - zeta in (0, 1)
+
+
+def test_icrl_learns_the_forbidden_actions() -> None:
+    from tcl_sb3.baselines import ICRL
+
+    _check_known_answer(_learned_cost_sac_lag(ICRL), margin=0.3)  # c = 1 - zeta in (0, 1)
 
 
 def test_icl_soft_learns_the_forbidden_actions() -> None:
     from tcl_sb3.baselines import ICLSoft
 
-    model = ICLSoft(
-        "MlpPolicy",
-        ActionThresholdEnv(),
-        toy_demonstrations(),
-        constraint_net_arch=(32, 32),
-        constraint_batch_size=64,
-        constraint_update_interval=20,
-        constraint_lr=3e-3,
-        seed=0,
-        **TOY_SAC,
-    )
+    model = _learned_cost_sac_lag(ICLSoft)
     _check_known_answer(model, margin=0.3)  # c in (0, 1)
     # The expert keeps within the budget beta (the adjustment's constraint)
     costs = model.constraint.cost(toy_demonstrations().next_obs, toy_demonstrations().acts)
     assert costs.mean() <= 2 * model.cost_limit
 
 
-def test_gail_constraint_learns_the_forbidden_actions() -> None:
-    from tcl_sb3.baselines import GAILConstraint
-
-    learner = GAILConstraint(
+def _adversarial(cls: Any, **kwargs: Any) -> Any:
+    """GC or AC on the toy problem, with the same discriminator and budget."""
+    return cls(
         ActionThresholdEnv(),
         toy_demonstrations(),
         reward_net_arch=(32, 32),
@@ -255,25 +243,23 @@ def test_gail_constraint_learns_the_forbidden_actions() -> None:
         disc_lr=3e-3,
         learner_kwargs=TOY_SAC,
         seed=0,
+        **kwargs,
     )
-    _check_known_answer(learner, margin=1.0)  # c = -log D: log(2) at chance
+
+
+def test_gail_constraint_learns_the_forbidden_actions() -> None:
+    from tcl_sb3.baselines import GAILConstraint
+
+    _check_known_answer(_adversarial(GAILConstraint), margin=1.0)  # c = -log D: log(2) at chance
 
 
 def test_airl_constraint_learns_the_forbidden_actions() -> None:
     from tcl_sb3.baselines import AIRLConstraint
 
-    learner = AIRLConstraint(
-        ActionThresholdEnv(),
-        toy_demonstrations(),
+    learner = _adversarial(
+        AIRLConstraint,
         reward_inputs="state_action",  # the toy constraint is on the action
-        reward_net_arch=(32, 32),
         potential_net_arch=(16,),
-        demo_batch_size=64,
-        gen_train_timesteps=50,
-        n_disc_updates_per_round=10,
-        disc_lr=3e-3,
-        learner_kwargs=TOY_SAC,
-        seed=0,
     )
     _check_known_answer(learner, margin=1.0)  # c = -g, unbounded
 
@@ -370,18 +356,9 @@ def test_feature_constraint_files_batches_and_errors(tmp_path: Path) -> None:
         dict(high=[np.nan, 1.0, 1.0]),
         dict(obs_indices=[], action_indices=[], low=[], high=[]),
     ]
-    base: dict[str, Any] = dict(
-        obs_indices=[0, 2],
-        low=[0.0, 0.0, 0.0],
-        high=[1.0, 1.0, 1.0],
-        observation_dim=3,
-        action_low=[-1, -1],
-        action_high=[1, 1],
-        action_indices=[1],
-    )
     for kwargs in bad:
         with pytest.raises(ValueError):
-            FeatureConstraint(**{**base, **kwargs})
+            FeatureConstraint(**{**FC_ARGUMENTS, **kwargs})
     with pytest.raises(ValueError, match="margin"):
         demonstrated_ranges(
             toy_demonstrations(),

@@ -41,12 +41,9 @@ TINY_SACLAG: dict[str, Any] = {
 TINY_TCL: dict[str, Any] = {
     **TINY_SACLAG,
     "learning_starts": 50,
-    "reward_net_arch": (16, 16),
-    "task_reward_net_arch": (8,),
-    "reward_batch_size": 32,
-    "rd_batch_size": 16,
-    "rd_uniform_samples": 4,
-    "rd_policy_samples": 4,
+    # Mappings of the configurations' fields: a job's arguments are JSON
+    "reward_learning": {"net_arch": [16, 16], "task_net_arch": [8], "batch_size": 32},
+    "decomposition": {"batch_size": 16, "uniform_samples": 4, "policy_samples": 4},
 }
 
 
@@ -129,6 +126,19 @@ def tiny(**changes: Any) -> Protocol:
         method_kwargs={"tcl": TINY_TCL},
     )
     return dataclasses.replace(protocol, **changes)
+
+
+def run_wall(tmp_path: Path, methods: list[str], workers: int = 1, **kwargs: Any) -> Any:
+    """``run_benchmark`` of the tiny protocol in WallFollow alone, on a local pool."""
+    return run_benchmark(
+        tiny(envs=(tiny().env(WALL),)),
+        tmp_path,
+        methods=methods,
+        registry=REGISTRY,
+        backend=LocalBackend(workers),
+        progress=False,
+        **kwargs,
+    )
 
 
 def metrics_of(result: dict[str, Any]) -> dict[str, Any]:
@@ -318,17 +328,10 @@ def test_failing_method_is_recorded_and_others_finish(tmp_path: Path) -> None:
 
 
 def test_tcl_from_a_local_registry(tmp_path: Path) -> None:
-    run = run_benchmark(
-        tiny(envs=(tiny().env(WALL),)),
-        tmp_path,
-        methods=["tcl"],
-        registry=REGISTRY,
-        backend=LocalBackend(1),
-        progress=False,
-    )
+    run = run_wall(tmp_path, ["tcl"])
     assert run.ok, load_results(tmp_path)[0]["error"]
     (result,) = load_results(tmp_path)
-    assert result["job"]["method_kwargs"]["reward_batch_size"] == 32
+    assert result["job"]["method_kwargs"]["reward_learning"]["batch_size"] == 32
     assert result["job"]["learn_timesteps"] == 200
     assert result["correlations"]["samples"] == 100  # a LearnedConstraint, via transfer()
     assert np.isfinite(result["threshold"])
@@ -523,29 +526,14 @@ def test_missing_ray_names_the_extra(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 def test_a_constraint_without_the_interface_fails_its_job(tmp_path: Path) -> None:
-    run = run_benchmark(
-        tiny(envs=(tiny().env(WALL),)),
-        tmp_path,
-        methods=["no_dims"],
-        registry=REGISTRY,
-        backend=LocalBackend(1),
-        progress=False,
-        report=False,
-    )
+    run = run_wall(tmp_path, ["no_dims"], report=False)
     (result,) = load_results(tmp_path)
     assert run.failed and result["error_type"] == "TypeError"
     assert "observation_dim" in result["error_message"]
 
 
 def test_local_process_pool(tmp_path: Path) -> None:
-    run = run_benchmark(
-        tiny(envs=(tiny().env(WALL),)),
-        tmp_path,
-        methods=["fake", "crash"],
-        registry=REGISTRY,
-        backend=LocalBackend(2),
-        progress=False,
-    )
+    run = run_wall(tmp_path, ["fake", "crash"], workers=2)
     # A dying worker fails its own job only; a job it took down is rerun
     assert run.failed == ["crash-WallFollow-v0-seed0"]
     assert run.succeeded == ["fake-WallFollow-v0-seed0"]
