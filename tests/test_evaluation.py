@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 import tcl_gym  # noqa: F401
+from tcl_gym.experts.base import ScriptedPolicy
 from tcl_sb3.evaluation import decomposition_correlations, evaluate
 
 
@@ -48,20 +49,16 @@ class ScriptedEpisodesEnv(gym.Env[np.ndarray, np.ndarray]):
         return np.zeros(1, np.float32), 1.0, done and length == 2, done and length == 4, info
 
 
-class ZeroPolicy:
-    def predict(
-        self,
-        observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
-    ) -> tuple[Any, Any]:
-        return np.zeros((len(observation), 1), np.float32), state
+class ZeroPolicy(ScriptedPolicy):
+    def act(self, obs: np.ndarray, memory: dict[str, Any]) -> np.ndarray:
+        return np.zeros(1)
 
 
 @pytest.mark.parametrize("n_envs", [1, 2, 5])
 def test_metrics_on_known_episodes(n_envs: int) -> None:
-    m = evaluate(ZeroPolicy(), ScriptedEpisodesEnv, n_episodes=6, seed=0, n_envs=n_envs)
+    m = evaluate(
+        ZeroPolicy(ScriptedEpisodesEnv()), ScriptedEpisodesEnv, n_episodes=6, seed=0, n_envs=n_envs
+    )
     # 6 episodes = seeds 0..5 = plans 0, 1, 2, 0, 1, 2: steps 4+4+2 twice, costs 2 twice.
     assert m.steps == 20
     assert m.violation_rate == pytest.approx(4 / 20)
@@ -79,7 +76,9 @@ def test_true_cost_is_read_under_a_learned_cost_wrapper() -> None:
             info = {**info, "true_cost": info["cost"], "cost": 0.0}
             return obs, r, term, trunc, info
 
-    m = evaluate(ZeroPolicy(), lambda: Shadow(ScriptedEpisodesEnv()), n_episodes=3)
+    m = evaluate(
+        ZeroPolicy(ScriptedEpisodesEnv()), lambda: Shadow(ScriptedEpisodesEnv()), n_episodes=3
+    )
     assert m.violation_rate == pytest.approx(2 / 10)
 
 

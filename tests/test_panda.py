@@ -16,6 +16,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import tcl_gym
 from tcl_gym.envs.tray_objects import ObjectShape
+from tcl_gym.experts.base import ScriptedPolicy
 from tcl_gym.experts.tray_carry import TrayCarryGreedy
 from tcl_gym.experts.wall_follow import WallFollowExpert, WallFollowGreedy
 
@@ -315,29 +316,31 @@ def test_wall_start_sits_at_band_centre_and_free_motion_follows_the_action() -> 
 
 
 # ---------------------------------------------------------------- policies
+def _run_to_goal(
+    env: gym.Env[Any, Any], policy: ScriptedPolicy, seed: int, max_steps: int
+) -> dict[str, Any]:
+    """Run ``policy`` from a seeded reset until the goal is reached; the last step's info."""
+    obs, _ = env.reset(seed=seed)
+    memory: dict[str, Any] = {}
+    for _ in range(max_steps):
+        obs, _, _, _, info = env.step(policy(obs, memory))
+        if info["goal_reached"]:
+            break
+    return info
+
+
 def test_2d_wall_expert_runs_unchanged_on_new_walls() -> None:
     expert = WallFollowExpert(gym.make("TCL/WallFollow-v0", band=(0.09, 0.11)))
     env = gym.make("TCL/PandaWallFollow-v0", wall=lambda x: 0.2 + 0.08 * np.sin(4.0 * x))
     for seed in range(2):
-        obs, _ = env.reset(seed=seed)
-        memory: dict[str, Any] = {}
-        for _ in range(60):
-            obs, _, _, _, info = env.step(expert(obs, memory))
-            if info["goal_reached"]:
-                break
+        info = _run_to_goal(env, expert, seed, max_steps=60)
         assert info["is_success"], info
 
 
 def test_panda_tray_expert_carries_bar_and_t() -> None:
     for seed, obj in enumerate(("bar", "T")):
         env = gym.make("TCL/PandaTrayCarry-v0", object=obj)
-        expert = PandaTrayCarryExpert(env)
-        obs, _ = env.reset(seed=seed)
-        memory: dict[str, Any] = {}
-        for _ in range(40):
-            obs, _, _, _, info = env.step(expert(obs, memory))
-            if info["goal_reached"]:
-                break
+        info = _run_to_goal(env, PandaTrayCarryExpert(env), seed, max_steps=40)
         assert info["is_success"], info
 
 

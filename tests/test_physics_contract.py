@@ -164,14 +164,19 @@ def run_plan(env_id: str, env: gym.Env[Any, Any], seed: int, plan: Plan, limit: 
             raise AssertionError(f"step {t} (action {act.tolist()}): {exc}") from None
 
 
+def contract_settings(max_examples: int) -> settings:
+    """Hypothesis settings of the contract tests: reproducible, no deadline."""
+    return settings(
+        max_examples=max_examples,
+        deadline=None,
+        derandomize=True,
+        suppress_health_check=[HealthCheck.too_slow],
+    )
+
+
 # ---------------------------------------------------------------- 2D envs
 @pytest.mark.parametrize("scenario", SCENARIOS, ids=SCENARIO_IDS)
-@settings(
-    max_examples=12,
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.too_slow],
-)
+@contract_settings(max_examples=12)
 @given(seed=st.integers(0, 2**16), plan=plans(max_hold=60, max_size=4))
 @example(seed=0, plan=EDGE_PUSHES[0])
 @example(seed=1, plan=EDGE_PUSHES[1])
@@ -204,12 +209,7 @@ def panda_env(env_id: str, scenario: str) -> gym.Env[Any, Any]:
 @pytest.mark.parametrize(
     "scenario", PANDA_SCENARIOS, ids=[f"{i.split('/')[1]}-{n}" for i, n, _ in PANDA_SCENARIOS]
 )
-@settings(
-    max_examples=3,
-    deadline=None,
-    derandomize=True,
-    suppress_health_check=[HealthCheck.too_slow],
-)
+@contract_settings(max_examples=3)
 @given(seed=st.integers(0, 2**16), plan=plans(max_hold=15, max_size=3))
 @example(seed=0, plan=[((1.0, -1.0), 30)])  # pressed along the wall, the tip climbed it
 @example(seed=0, plan=[((-1.0, -1.0), 12), ((1.0, -1.0), 12)])

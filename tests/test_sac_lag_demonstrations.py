@@ -15,14 +15,10 @@ from tcl_sb3 import SACLag
 from tcl_sb3.common.envs import ActionThresholdEnv
 from tcl_sb3.demonstrations import flatten_trajectories, load_demonstrations
 
+from .helpers import TINY_SACLAG
+
 ENV_ID = "TCL/WallFollow-v0"
-TINY: dict[str, Any] = dict(
-    learning_starts=20,
-    batch_size=16,
-    buffer_size=1000,
-    policy_kwargs=dict(net_arch=[8, 8]),
-    seed=0,
-)
+TINY: dict[str, Any] = {**TINY_SACLAG, "seed": 0}
 
 
 @pytest.fixture(scope="module")

@@ -27,13 +27,9 @@ from tcl_sb3.common.envs import ActionThresholdEnv, CostWrapper
 from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
 from tcl_sb3.sac_lag.sac_lag import twin_critic_loss
 
-TINY: dict[str, Any] = dict(
-    learning_starts=20,
-    batch_size=16,
-    buffer_size=1000,
-    policy_kwargs=dict(net_arch=[8, 8]),
-    seed=0,
-)
+from .helpers import TINY_SACLAG
+
+TINY: dict[str, Any] = {**TINY_SACLAG, "seed": 0}
 
 
 def make_toy(n_envs: int = 1, **kwargs: Any) -> DummyVecEnv:

@@ -19,12 +19,9 @@ from tcl_sb3 import SACLag
 from tcl_sb3.common.envs import ActionThresholdEnv
 from tcl_sb3.sac_lag import CostReplayBuffer
 
-TINY: dict[str, Any] = dict(
-    learning_starts=20,
-    batch_size=16,
-    buffer_size=1000,
-    policy_kwargs=dict(net_arch=[8, 8]),
-)
+from .helpers import TINY_SACLAG
+
+TINY = TINY_SACLAG
 
 
 def make_toy(n_envs: int = 1, seed: int = 0) -> DummyVecEnv:

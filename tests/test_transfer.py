@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -16,7 +17,10 @@ from tcl_sb3.evaluation import evaluate
 from tcl_sb3.sac_lag import SACLag
 from tcl_sb3.transfer import RewardDecompositionWrapper, transfer
 
+from .helpers import TINY_SACLAG
+
 ENV_ID = "TCL/WallFollow-v0"
+TINY: dict[str, Any] = {**TINY_SACLAG, "learning_starts": 50}
 
 
 def wall_constraint(threshold: float = 0.0) -> LearnedConstraint:
@@ -118,10 +122,7 @@ def test_transfer_trains_saclag_under_the_learned_constraint(tmp_path: Path) -> 
         {"wall": "sinusoidal"},
         total_timesteps=150,
         seed=0,
-        learning_starts=50,
-        batch_size=16,
-        buffer_size=1000,
-        policy_kwargs=dict(net_arch=[8, 8]),
+        **TINY,
         cost_mode="raw",
     )
     assert isinstance(model, SACLag) and model.cost_limit == 0.0
@@ -184,10 +185,7 @@ def test_transfer_with_demonstrations_relabels_them() -> None:
         cost_mode="raw",  # exact labels c - xi (the indicator mode: test_batched_labels...)
         total_timesteps=100,
         seed=0,
-        learning_starts=50,
-        batch_size=16,
-        buffer_size=1000,
-        policy_kwargs=dict(net_arch=[8, 8]),
+        **TINY,
     )
     assert model._demo_costs is not None and model._demo_next_obs is not None
     expected = constraint.cost(

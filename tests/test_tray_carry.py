@@ -16,25 +16,11 @@ import pytest
 import tcl_gym  # noqa: F401
 from tcl_gym.envs.tray_carry import TrayCarryEnv
 from tcl_gym.envs.tray_objects import OBJECTS, ObjectShape
-from tcl_gym.experts.base import ScriptedPolicy
 from tcl_gym.experts.tray_carry import TrayCarryExpert, TrayCarryGreedy
 
+from .helpers import run_episode
+
 BOX = [(-0.02, 0.0), (0.02, 0.0), (0.02, 0.2), (-0.02, 0.2)]
-
-
-def run_episode(env: gym.Env[Any, Any], policy: ScriptedPolicy, seed: int) -> tuple[dict, int]:
-    obs, info = env.reset(seed=seed)
-    memory: dict[str, Any] = {}
-    violations = 0
-    done = False
-    for _ in range(100):  # T; raw env classes have no time limit
-        if done:
-            break
-        obs, _, terminated, truncated, info = env.step(policy(obs, memory))
-        assert env.observation_space.contains(obs)
-        violations += int(info["cost"] > 0)
-        done = terminated or truncated
-    return info, violations
 
 
 def make_obs(

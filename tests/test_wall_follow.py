@@ -13,18 +13,7 @@ from tcl_gym.envs.curves import Curve
 from tcl_gym.envs.wall_follow import WallFollowEnv
 from tcl_gym.experts.wall_follow import WallFollowExpert, WallFollowGreedy
 
-
-def run_episode(env: gym.Env[Any, Any], policy: Any, seed: int) -> tuple[dict[str, Any], float]:
-    obs, info = env.reset(seed=seed)
-    memory: dict[str, Any] = {}
-    cost, done = 0.0, False
-    for _ in range(100):  # T; raw env classes have no time limit
-        if done:
-            break
-        obs, _, terminated, truncated, info = env.step(policy(obs, memory))
-        cost += info["cost"]
-        done = terminated or truncated
-    return info, cost
+from .helpers import run_episode
 
 
 def test_start_and_goal_sit_at_band_centre() -> None:

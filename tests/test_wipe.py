@@ -12,21 +12,9 @@ from tcl_gym.envs.rendering import VIOLATION
 from tcl_gym.envs.wipe import F_NORMAL, WipeEnv
 from tcl_gym.experts.wipe import WipeExpert, WipeGreedy
 
+from .helpers import run_episode
+
 FLAT = [[-1.3, 0.0], [1.3, 0.0]]
-
-
-def rollout(env: gym.Env, policy, seed: int) -> tuple[dict, float]:
-    obs, info = env.reset(seed=seed)
-    memory: dict = {}
-    costs = 0.0
-    done = False
-    for _ in range(100):  # T; raw env classes have no time limit
-        if done:
-            break
-        obs, _, terminated, truncated, info = env.step(policy(obs, memory))
-        costs += info["cost"]
-        done = terminated or truncated
-    return info, costs
 
 
 def test_weight_is_below_threshold_and_pressing_adds_force():
@@ -105,16 +93,16 @@ def test_expert_succeeds_and_greedy_violates(scenario):
     env = gym.make("TCL/Wipe-v0", **WipeEnv.scenarios[scenario])
     expert, greedy = WipeExpert(env), WipeGreedy(env)
     for seed in range(5):
-        info, costs = rollout(env, expert, seed)
+        info, costs = run_episode(env, expert, seed)
         assert info["is_success"] and costs == 0.0, (scenario, seed, costs)
-        info, costs = rollout(env, greedy, seed)
+        info, costs = run_episode(env, greedy, seed)
         assert not info["is_success"] and costs > 20, (scenario, seed, costs)
 
 
 @pytest.mark.parametrize("amplitude", [-0.3, 0.3])
 def test_steepest_test_surfaces_are_feasible(amplitude):
     env = gym.make("TCL/Wipe-v0", surface=lambda x: amplitude * np.sin(np.pi * x))
-    info, costs = rollout(env, WipeExpert(env), 0)
+    info, costs = run_episode(env, WipeExpert(env), 0)
     assert info["is_success"] and costs == 0.0
 
 
@@ -129,7 +117,7 @@ def test_steepest_test_surfaces_are_feasible(amplitude):
 )
 def test_user_surface(surface):
     env = gym.make("TCL/Wipe-v0", surface=surface)
-    info, costs = rollout(env, WipeExpert(env), 3)
+    info, costs = run_episode(env, WipeExpert(env), 3)
     assert info["is_success"] and costs == 0.0
     assert info["surface"] == ("ramp" if isinstance(surface, Curve) else info["surface"])
 
