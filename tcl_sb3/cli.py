@@ -224,7 +224,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--env", default="TCL/WallFollow-v0", help="environment id")
     p.add_argument("--scenario", default="sinusoidal", help="novel scenario of the env")
-    p.add_argument("--tcl-steps", type=int, default=6_000, help="env steps of TCL.learn")
+    p.add_argument(
+        "--tcl-steps",
+        type=int,
+        default=6_000,
+        help="env steps of TCL.learn (the default of TCL.learn())",
+    )
     p.add_argument(
         "--transfer-steps", type=int, default=60_000, help="env steps of the transfer and SAC"
     )

@@ -44,6 +44,7 @@ from tcl_gym import env_class
 from tcl_sb3.common.checks import check_seed
 from tcl_sb3.common.io import write_json_atomic
 from tcl_sb3.experts import demonstration_expert
+from tcl_sb3.tcl.tcl import DEFAULT_LEARN_TIMESTEPS
 
 logger = logging.getLogger(__name__)
 
@@ -82,7 +83,7 @@ class PipelineConfig:
 
     env_id: str = "TCL/WallFollow-v0"
     scenario: str = "sinusoidal"
-    tcl_steps: int = 6_000
+    tcl_steps: int = DEFAULT_LEARN_TIMESTEPS
     transfer_steps: int = 60_000
     episodes: int = 100
     seed: int = 0

@@ -637,3 +637,20 @@ def test_task_feature_transform_from_the_env() -> None:
         **tiny(reward={"task_feature_transform": "none", "structure": "residual"}),
     )
     assert explicit.task_feature_transform == "none"
+
+
+def test_learn_without_a_budget_trains_the_documented_default(
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    # The package's headline usage, TCL("MlpPolicy", env).learn(), trains for the main job's
+    # budget; the budget is made tiny here so the call runs it to the end.
+    import tcl_sb3.tcl.tcl as tcl_module
+    from tcl_sb3.cli import build_parser
+    from tcl_sb3.pipeline import PipelineConfig
+
+    assert PipelineConfig().tcl_steps == tcl_module.DEFAULT_LEARN_TIMESTEPS
+    demo = build_parser().parse_args(["demo"])
+    assert demo.tcl_steps == tcl_module.DEFAULT_LEARN_TIMESTEPS
+    monkeypatch.setattr(tcl_module, "DEFAULT_LEARN_TIMESTEPS", 60)
+    model = TCL("MlpPolicy", "TCL/WallFollow-v0", **tiny()).learn()
+    assert model.num_timesteps == 60

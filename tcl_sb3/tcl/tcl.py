@@ -67,6 +67,9 @@ SelfTCL = TypeVar("SelfTCL", bound="TCL")
 #: disagree most; the clip bounds such a step (SB3's DQN clips at the same norm, 10).
 DECOMPOSITION_MAX_GRAD_NORM = 10.0
 
+#: Env steps of ``TCL.learn()`` without a budget: the main job's (``tcl demo --tcl-steps``).
+DEFAULT_LEARN_TIMESTEPS = 6_000
+
 
 class TCL(SACBase):
     """Transferable constraint learning: IRL with reward decomposition, on SAC's pieces.
@@ -354,7 +357,7 @@ class TCL(SACBase):
     # ------------------------------------------------------------------ training
     def learn(
         self: SelfTCL,
-        total_timesteps: int,
+        total_timesteps: int | None = None,
         callback: MaybeCallback = None,
         log_interval: int = 4,
         tb_log_name: str = "TCL",
@@ -364,7 +367,8 @@ class TCL(SACBase):
         """Train for ``total_timesteps`` env steps (SB3's ``learn``).
 
         Args:
-            total_timesteps: Number of env steps (over all envs).
+            total_timesteps: Number of env steps (over all envs); ``None``:
+                :data:`DEFAULT_LEARN_TIMESTEPS`, the main job's budget (``tcl demo``).
             callback: Callback(s) called at every step.
             log_interval: Episodes between two log dumps.
             tb_log_name: Name of the tensorboard run.
@@ -378,6 +382,8 @@ class TCL(SACBase):
             ValueError: If the env is wrapped in ``VecNormalize`` (the demonstrations
                 would not be normalised like the agent's observations).
         """
+        if total_timesteps is None:
+            total_timesteps = DEFAULT_LEARN_TIMESTEPS
         if self._vec_normalize_env is not None:
             raise ValueError(
                 "TCL does not support VecNormalize: the demonstrations' observations are "
@@ -733,4 +739,10 @@ class TCL(SACBase):
         ], saved_pytorch_variables
 
 
-__all__ = ["DECOMPOSITION_MAX_GRAD_NORM", "TCL", "DecompositionConfig", "RewardLearningConfig"]
+__all__ = [
+    "DECOMPOSITION_MAX_GRAD_NORM",
+    "DEFAULT_LEARN_TIMESTEPS",
+    "TCL",
+    "DecompositionConfig",
+    "RewardLearningConfig",
+]
