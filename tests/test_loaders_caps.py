@@ -218,27 +218,29 @@ def test_every_loader_reads_its_own_file(loader: tuple[Path, Callable[[Path], An
     assert load(path) is not None
 
 
-def test_a_header_claiming_a_huge_array_is_refused_unallocated(
-    loader: tuple[Path, Callable[[Path], Any]], tmp_path: Path
+@pytest.mark.parametrize(
+    ("descr", "shape", "message"),
+    [
+        # A header claiming a huge array: refused unallocated.
+        ("<f8", (10**9,), r"shape \(1000000000,\).*MAX_NPZ_BYTES"),
+        # An entry declaring more than it holds: truncated.
+        ("<f4", (10**6,), "truncated or corrupt"),
+    ],
+    ids=["huge", "truncated"],
+)
+def test_an_entry_whose_header_overstates_its_data_is_refused(
+    loader: tuple[Path, Callable[[Path], Any]],
+    tmp_path: Path,
+    descr: str,
+    shape: tuple[int, ...],
+    message: str,
 ) -> None:
     path, load = loader
     entries = entries_of(path)
     victim = next(name for name in entries if name != "metadata")
-    entries[victim] = npy_bytes({"descr": "<f8", "fortran_order": False, "shape": (10**9,)}, b"x")
-    bad = write_zip(tmp_path / "huge.npz", entries)
-    with cheap(), pytest.raises(ValueError, match=r"shape \(1000000000,\).*MAX_NPZ_BYTES"):
-        load(bad)
-
-
-def test_an_entry_declaring_more_than_it_holds_is_truncated(
-    loader: tuple[Path, Callable[[Path], Any]], tmp_path: Path
-) -> None:
-    path, load = loader
-    entries = entries_of(path)
-    victim = next(name for name in entries if name != "metadata")
-    entries[victim] = npy_bytes({"descr": "<f4", "fortran_order": False, "shape": (10**6,)}, b"x")
-    with cheap(), pytest.raises(ValueError, match="truncated or corrupt"):
-        load(write_zip(tmp_path / "short.npz", entries))
+    entries[victim] = npy_bytes({"descr": descr, "fortran_order": False, "shape": shape}, b"x")
+    with cheap(), pytest.raises(ValueError, match=message):
+        load(write_zip(tmp_path / "bad.npz", entries))
 
 
 def test_zip_sizes_are_checked_before_decompressing(
