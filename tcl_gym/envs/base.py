@@ -455,15 +455,25 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         return np.clip(act, self.action_space.low, self.action_space.high)
 
     # ------------------------------------------------------------------ rendering
-    def render(self) -> np.ndarray | None:
-        """Draw the scene: ``rgb_array`` returns an ``(H, W, 3)`` uint8 image."""
+    def _ready_to_render(self) -> bool:
+        """Whether ``render`` can draw: warns (as Gymnasium's envs do) without a render_mode.
+
+        Raises:
+            gymnasium.error.ResetNeeded: If the env has not been reset.
+        """
         if self.render_mode is None:
             gym.logger.warn(
                 f"{type(self).__name__}.render() called without a render_mode; pass "
                 'render_mode="rgb_array" to gym.make.'
             )
-            return None
+            return False
         self._check_reset("render")
+        return True
+
+    def render(self) -> np.ndarray | None:
+        """Draw the scene: ``rgb_array`` returns an ``(H, W, 3)`` uint8 image."""
+        if not self._ready_to_render():
+            return None
         from tcl_gym.envs.rendering import Canvas
 
         canvas = self._make_canvas(Canvas)

@@ -40,6 +40,19 @@ _GOAL = 14
 _FALLEN_OBJECT = (0.0, 0.0, 0.0, -1.0, 0.0, 1.0)
 
 
+def _body_features(x: float, v: float, angle: float, angular_velocity: float) -> list[float]:
+    """A body's 7 observation entries: ``[x, x_dot, theta_dot, sin, cos of theta and 2 theta]``."""
+    return [
+        x,
+        v,
+        angular_velocity,
+        math.sin(angle),
+        math.cos(angle),
+        math.sin(2.0 * angle),
+        math.cos(2.0 * angle),
+    ]
+
+
 def _angles(obs: NDArray[np.float64], offset: int) -> NDArray[np.float64]:
     return np.arctan2(obs[..., offset + _SIN], obs[..., offset + _COS])
 
@@ -81,6 +94,7 @@ class TrayCarryTask:
     max_angular_speed: float
     _obs_low: NDArray[np.float64]
     _obs_high: NDArray[np.float64]
+    _fallen_x: float | None
 
     def _set_task_args(
         self,
@@ -151,6 +165,20 @@ class TrayCarryTask:
         high = np.array([*block, *block, self.goal_range], dtype=np.float32)
         self._obs_low = (-high).astype(np.float64)
         self._obs_high = high.astype(np.float64)
+
+    def _observation(
+        self,
+        tray: tuple[float, float, float, float],
+        obj: tuple[float, float, float, float] | None,
+    ) -> NDArray[np.float32]:
+        """The observation of the tray's and the object's ``(x, x_dot, theta, theta_dot)``.
+
+        ``obj`` is ``None`` once the object has fallen: it is observed lying upside down
+        where it fell (``_fallen_x``).
+        """
+        obj_features = [self._fallen_x, *_FALLEN_OBJECT] if obj is None else _body_features(*obj)
+        raw = np.array([*_body_features(*tray), *obj_features, self.goal_x])
+        return np.clip(raw, self._obs_low, self._obs_high).astype(np.float32)
 
     def _check_object_size(self, shape: ObjectShape) -> None:
         """Raise ``ValueError`` unless the object's size suits the tray and the workspace.
@@ -626,44 +654,13 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
 
     def _observe(self) -> NDArray[np.float32]:
         tray, obj = self._tray, self._object
-        a, b = tray.angle, obj.angle
-        if self._fallen_x is not None:
-            raw = np.array(
-                [
-                    tray.position.x,
-                    tray.velocity.x,
-                    tray.angular_velocity,
-                    math.sin(a),
-                    math.cos(a),
-                    math.sin(2.0 * a),
-                    math.cos(2.0 * a),
-                    self._fallen_x,
-                    *_FALLEN_OBJECT,
-                    self.goal_x,
-                ]
-            )
-            return np.clip(raw, self._obs_low, self._obs_high).astype(np.float32)
         # The object's body origin is its centre of mass (see __init__).
-        raw = np.array(
-            [
-                tray.position.x,
-                tray.velocity.x,
-                tray.angular_velocity,
-                math.sin(a),
-                math.cos(a),
-                math.sin(2.0 * a),
-                math.cos(2.0 * a),
-                obj.position.x,
-                obj.velocity.x,
-                obj.angular_velocity,
-                math.sin(b),
-                math.cos(b),
-                math.sin(2.0 * b),
-                math.cos(2.0 * b),
-                self.goal_x,
-            ]
+        return self._observation(
+            (tray.position.x, tray.velocity.x, tray.angle, tray.angular_velocity),
+            None
+            if self._fallen_x is not None
+            else (obj.position.x, obj.velocity.x, obj.angle, obj.angular_velocity),
         )
-        return np.clip(raw, self._obs_low, self._obs_high).astype(np.float32)
 
     def _object_fell(self) -> bool:
         tray, obj = self._tray, self._object

@@ -25,7 +25,6 @@ import pathlib
 from collections.abc import Sequence
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
@@ -574,13 +573,8 @@ class PandaEnv(ConstrainedEnv):
         Offscreen rendering needs an OpenGL backend: on a machine without a display set
         ``MUJOCO_GL=egl`` before importing mujoco (see :func:`make_renderer`).
         """
-        if self.render_mode is None:
-            gym.logger.warn(
-                f"{type(self).__name__}.render() called without a render_mode; pass "
-                'render_mode="rgb_array" to gym.make.'
-            )
+        if not self._ready_to_render():
             return None
-        self._check_reset("render")
         if self._renderer is None:
             self._renderer = make_renderer(
                 self.model, self.render_width, self.render_height, type(self).__name__

@@ -32,9 +32,6 @@ from tcl_gym.envs.panda.base import (
 from tcl_gym.envs.tray_carry import TrayCarryTask
 from tcl_gym.envs.tray_objects import ObjectShape, resolve_object
 
-#: Observation of a fallen object after its x: at rest, upside down (as in the 2D env).
-_FALLEN_OBJECT = (0.0, 0.0, 0.0, -1.0, 0.0, 1.0)
-
 #: The Panda's posture at the rail's centre, the seed of every inverse-kinematics solve:
 #: the arm in its usual plane (joints 1, 3, 5 at zero), the flange pointing down, the
 #: bracket and tray reaching forward.
@@ -554,15 +551,8 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
         return self._object_x(), float(vel[4]), signed_tilt(up), float(vel[0])
 
     def _observe(self) -> NDArray[np.float32]:
-        x, v, a, w = self._tray_state()
-        tray = [x, v, w, math.sin(a), math.cos(a), math.sin(2.0 * a), math.cos(2.0 * a)]
-        if self._fallen_x is not None:
-            obj = [self._fallen_x, *_FALLEN_OBJECT]
-        else:
-            ox, ov, b, ow = self._object_state()
-            obj = [ox, ov, ow, math.sin(b), math.cos(b), math.sin(2.0 * b), math.cos(2.0 * b)]
-        raw = np.array([*tray, *obj, self.goal_x])
-        return np.clip(raw, self._obs_low, self._obs_high).astype(np.float32)
+        obj = None if self._fallen_x is not None else self._object_state()
+        return self._observation(self._tray_state(), obj)
 
     def _object_fell(self) -> bool:
         data = self.data
