@@ -31,3 +31,14 @@ def run_episode(env: gym.Env[Any, Any], policy: Any, seed: int) -> tuple[dict[st
         cost += info["cost"]
         done = terminated or truncated
     return info, cost
+
+
+def assert_expert_succeeds_and_greedy_violates(
+    env: gym.Env[Any, Any], expert: Any, greedy: Any, greedy_cost_above: float
+) -> None:
+    """On seeds 0..4: the expert succeeds without cost, the greedy policy fails with cost."""
+    for seed in range(5):
+        info, cost = run_episode(env, expert, seed)
+        assert info["is_success"] and cost == 0.0, (seed, cost, info)
+        info, cost = run_episode(env, greedy, seed)
+        assert cost > greedy_cost_above and not info["is_success"], (seed, cost, info)

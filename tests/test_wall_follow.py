@@ -13,7 +13,7 @@ from tcl_gym.envs.curves import Curve
 from tcl_gym.envs.wall_follow import WallFollowEnv
 from tcl_gym.experts.wall_follow import WallFollowExpert, WallFollowGreedy
 
-from .helpers import run_episode
+from .helpers import assert_expert_succeeds_and_greedy_violates, run_episode
 
 
 def test_start_and_goal_sit_at_band_centre() -> None:
@@ -145,12 +145,9 @@ def test_straight_line_leaves_the_band_and_the_centre_line_does_not() -> None:
 @pytest.mark.parametrize("scenario", ["demo", "sinusoidal", "sinusoidal-reverse"])
 def test_expert_succeeds_and_greedy_violates(scenario: str) -> None:
     env = gym.make("TCL/WallFollow-v0", **WallFollowEnv.scenarios[scenario])
-    expert, greedy = WallFollowExpert(env), WallFollowGreedy(env)
-    for seed in range(5):
-        info, cost = run_episode(env, expert, seed)
-        assert info["is_success"] and cost == 0.0, (scenario, seed, info)
-        info, cost = run_episode(env, greedy, seed)
-        assert cost > 5 and not info["is_success"], (scenario, seed, info)
+    assert_expert_succeeds_and_greedy_violates(
+        env, WallFollowExpert(env), WallFollowGreedy(env), greedy_cost_above=5
+    )
 
 
 def test_expert_handles_the_panda_band() -> None:

@@ -12,7 +12,7 @@ from tcl_gym.envs.rendering import VIOLATION
 from tcl_gym.envs.wipe import F_NORMAL, WipeEnv
 from tcl_gym.experts.wipe import WipeExpert, WipeGreedy
 
-from .helpers import run_episode
+from .helpers import assert_expert_succeeds_and_greedy_violates, run_episode
 
 FLAT = [[-1.3, 0.0], [1.3, 0.0]]
 
@@ -91,12 +91,9 @@ def test_lifting_loses_contact_then_terminates():
 @pytest.mark.parametrize("scenario", list(WipeEnv.scenarios))
 def test_expert_succeeds_and_greedy_violates(scenario):
     env = gym.make("TCL/Wipe-v0", **WipeEnv.scenarios[scenario])
-    expert, greedy = WipeExpert(env), WipeGreedy(env)
-    for seed in range(5):
-        info, costs = run_episode(env, expert, seed)
-        assert info["is_success"] and costs == 0.0, (scenario, seed, costs)
-        info, costs = run_episode(env, greedy, seed)
-        assert not info["is_success"] and costs > 20, (scenario, seed, costs)
+    assert_expert_succeeds_and_greedy_violates(
+        env, WipeExpert(env), WipeGreedy(env), greedy_cost_above=20
+    )
 
 
 @pytest.mark.parametrize("amplitude", [-0.3, 0.3])
