@@ -23,7 +23,7 @@ import math
 import os
 import pathlib
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -520,8 +520,9 @@ class PandaEnv(ConstrainedEnv):
     """Base class of the Panda environments: physics loop, start pose, 3D rendering.
 
     Subclasses build the scene (``self.model``, ``self.data``, ``self.controller``), set
-    ``self.camera``, implement the :class:`ConstrainedEnv` hooks, and may colour the scene
-    for a frame in :meth:`_update_colours`.
+    ``self.camera``, implement the :class:`ConstrainedEnv` hooks, and list in
+    ``self._highlight_geoms`` the geoms drawn in ``RGBA_VIOLATION`` while the constraint is
+    violated (in ``_highlight_rgba`` otherwise).
     """
 
     metadata: dict[str, Any] = {"render_modes": ["rgb_array", "human"], "render_fps": 10}
@@ -529,6 +530,8 @@ class PandaEnv(ConstrainedEnv):
     model: Any
     data: Any
     controller: OperationalSpaceController
+    #: Colour of the highlighted geoms while the constraint holds.
+    _highlight_rgba: ClassVar[tuple[float, float, float, float]] = RGBA_TOOL
 
     def __init__(
         self,
@@ -546,6 +549,7 @@ class PandaEnv(ConstrainedEnv):
         self.render_height = render_height
         self.camera = "front"
         self._renderer: Any = None
+        self._highlight_geoms: list[int] = []
 
     # ------------------------------------------------------------------ physics
     def _physics_step(
@@ -590,6 +594,9 @@ class PandaEnv(ConstrainedEnv):
 
     def _update_colours(self) -> None:
         """Set ``model.geom_rgba`` for the coming frame (violation highlights)."""
+        rgba = RGBA_VIOLATION if self._last_cost > 0.0 else self._highlight_rgba
+        for geom in self._highlight_geoms:
+            self.model.geom_rgba[geom] = rgba
 
     def _decorate(self, scene: Any) -> None:
         """Add visual-only geoms (markers, constraint region) to the frame's ``MjvScene``."""

@@ -17,7 +17,6 @@ from tcl_gym.envs.panda.base import (
     RGBA_GOAL,
     RGBA_OBJECT,
     RGBA_START,
-    RGBA_VIOLATION,
     OperationalSpaceController,
     PandaEnv,
     add_box,
@@ -233,6 +232,8 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     #: Control step (s) and physics steps per control step.
     dt: float = 0.1
     substeps: int = 100
+    #: The object is drawn red, and in ``RGBA_VIOLATION`` while it tilts too far.
+    _highlight_rgba: ClassVar[tuple[float, float, float, float]] = RGBA_OBJECT
 
     def __init__(
         self,
@@ -421,6 +422,7 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
         self._tcp = int(model.site("tcp").id)
         self._object_body = int(model.body("object").id)
         self._object_geoms = [int(model.geom(f"object{i}").id) for i in range(len(shape.parts))]
+        self._highlight_geoms = self._object_geoms
         self._object_qpos = int(model.jnt_qposadr[model.joint("object").id])
         self._object_qvel = int(model.jnt_dofadr[model.joint("object").id])
         self._level = np.array([1.0, 0.0, 0.0, 0.0])
@@ -583,11 +585,6 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
         }
 
     # ------------------------------------------------------------------ rendering
-    def _update_colours(self) -> None:
-        rgba = RGBA_VIOLATION if self._last_cost > 0.0 else RGBA_OBJECT
-        for geom in self._object_geoms:
-            self.model.geom_rgba[geom] = rgba
-
     def _decorate(self, scene: Any) -> None:
         c = self._centre
         base_z = c[2] - 0.12

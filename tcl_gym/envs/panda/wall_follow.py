@@ -19,7 +19,6 @@ from tcl_gym.envs.panda.base import (
     RGBA_GOAL,
     RGBA_START,
     RGBA_TOOL,
-    RGBA_VIOLATION,
     OperationalSpaceController,
     PandaEnv,
     add_box,
@@ -381,7 +380,7 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
         )
         model = self.model
         self._tcp = int(model.site("tcp").id)
-        self._tool_geoms = [int(model.geom("tip").id), int(model.geom("stylus").id)]
+        self._highlight_geoms = [int(model.geom("tip").id), int(model.geom("stylus").id)]
         self._wall_mocap = np.array(
             [model.body_mocapid[model.body(f"wall{i}").id] for i in range(WALL_SEGMENTS)]
         )
@@ -533,11 +532,6 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
         return {"wall": self.curve.name}
 
     # ------------------------------------------------------------------ rendering
-    def _update_colours(self) -> None:
-        rgba = RGBA_VIOLATION if self._last_cost > 0.0 else RGBA_TOOL
-        for geom in self._tool_geoms:
-            self.model.geom_rgba[geom] = rgba
-
     def _decorate(self, scene: Any) -> None:
         z = self.plane_height
         a, b, normal = self._band_segments
