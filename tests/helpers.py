@@ -5,11 +5,55 @@ from __future__ import annotations
 from typing import Any
 
 import gymnasium as gym
+import numpy as np
+from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.vec_env import VecEnv
+
+from tcl_sb3.common.envs import ActionThresholdEnv
+from tcl_sb3.sac_lag import LagrangianMixin
 
 #: SACLag arguments for runs of a few hundred steps.
 TINY_SACLAG: dict[str, Any] = dict(
     learning_starts=20, batch_size=16, buffer_size=1000, policy_kwargs=dict(net_arch=[8, 8])
 )
+#: Fast learners for the constraint-keeping tests: SAC converges on the toy task within
+#: 1000 steps.
+FAST_SACLAG: dict[str, Any] = dict(
+    learning_starts=100,
+    batch_size=32,
+    gamma=0.5,
+    learning_rate=3e-3,
+    policy_kwargs=dict(net_arch=[16, 16]),
+    seed=0,
+)
+
+
+def make_toy(n_envs: int = 1, seed: int = 0) -> VecEnv:
+    """The toy constrained task with 2D observations, vectorised."""
+    return make_vec_env(ActionThresholdEnv, n_envs=n_envs, seed=seed, env_kwargs=dict(obs_dim=2))
+
+
+class RecordLambda(BaseCallback):
+    """A custom callback reading the algorithm's state at every step."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.lambdas: list[float] = []
+
+    def _on_step(self) -> bool:
+        assert isinstance(self.model, LagrangianMixin)
+        self.lambdas.append(self.model.lagrange_multiplier)
+        return True
+
+
+def assert_same_predictions(model: Any, loaded: Any) -> None:
+    """Deterministic actions of two models agree on 32 random toy observations."""
+    observations = np.random.default_rng(0).uniform(-1, 1, size=(32, 2)).astype(np.float32)
+    np.testing.assert_array_equal(
+        model.predict(observations, deterministic=True)[0],
+        loaded.predict(observations, deterministic=True)[0],
+    )
 
 
 def run_episode(env: gym.Env[Any, Any], policy: Any, seed: int) -> tuple[dict[str, Any], float]:

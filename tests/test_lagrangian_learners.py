@@ -15,25 +15,17 @@ import numpy as np
 import pytest
 import torch as th
 from sb3_contrib.common.utils import quantile_huber_loss
-from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import VecEnv
+from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 
 from tcl_sb3 import CrossQLag, SACLag, TQCLag
 from tcl_sb3.common.envs import ActionThresholdEnv
-from tcl_sb3.sac_lag import LagrangianMixin
+
+from .helpers import FAST_SACLAG, TINY_SACLAG, RecordLambda, assert_same_predictions, make_toy
 
 LEARNERS = [SACLag, TQCLag, CrossQLag]
 Learner = type[SACLag] | type[TQCLag] | type[CrossQLag]
 
-TINY: dict[str, Any] = dict(
-    learning_starts=20,
-    batch_size=16,
-    buffer_size=1000,
-    policy_kwargs=dict(net_arch=[8, 8]),
-    seed=0,
-    device="cpu",
-)
+TINY: dict[str, Any] = {**TINY_SACLAG, "seed": 0, "device": "cpu"}
 #: Smaller TQC critics for the tiny runs
 TINY_POLICY: dict[type, dict[str, Any]] = {TQCLag: dict(n_quantiles=5)}
 
@@ -41,23 +33,6 @@ TINY_POLICY: dict[type, dict[str, Any]] = {TQCLag: dict(n_quantiles=5)}
 def tiny(learner: Learner, **kwargs: Any) -> dict[str, Any]:
     policy_kwargs = {**TINY["policy_kwargs"], **TINY_POLICY.get(learner, {})}
     return {**TINY, "policy_kwargs": policy_kwargs, **kwargs}
-
-
-def make_toy(n_envs: int = 1, seed: int = 0) -> VecEnv:
-    return make_vec_env(ActionThresholdEnv, n_envs=n_envs, seed=seed, env_kwargs=dict(obs_dim=2))
-
-
-class RecordLambda(BaseCallback):
-    """A custom callback reading the algorithm's state at every step."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.lambdas: list[float] = []
-
-    def _on_step(self) -> bool:
-        assert isinstance(self.model, LagrangianMixin)
-        self.lambdas.append(self.model.lagrange_multiplier)
-        return True
 
 
 @pytest.mark.parametrize("learner", LEARNERS)
@@ -134,11 +109,7 @@ def test_save_load_and_continue(learner: Learner, tmp_path: Path) -> None:
     assert loaded.lagrange.value == model.lagrange.value > 0.0
     assert loaded.lagrange.integral == model.lagrange.integral
     assert (loaded.cost_limit, loaded.lagrange.max_value) == (0.05, 10.0)
-    observations = np.random.default_rng(0).uniform(-1, 1, size=(32, 2)).astype(np.float32)
-    np.testing.assert_array_equal(
-        model.predict(observations, deterministic=True)[0],
-        loaded.predict(observations, deterministic=True)[0],
-    )
+    assert_same_predictions(model, loaded)
 
     loaded.learn(40, reset_num_timesteps=False)
     assert loaded.num_timesteps == 160
@@ -194,15 +165,7 @@ def test_bad_learner_hyperparameters_raise(
 # ---------------------------------------------------------------------- keeping a constraint
 COST_LIMIT = 0.1
 STEPS = 1000
-FAST: dict[str, Any] = dict(
-    learning_starts=100,
-    batch_size=32,
-    gamma=0.5,
-    learning_rate=3e-3,
-    policy_kwargs=dict(net_arch=[16, 16]),
-    seed=0,
-    device="cpu",
-)
+FAST: dict[str, Any] = {**FAST_SACLAG, "device": "cpu"}
 
 
 def cost_rate(model: Any, steps: int = 1000) -> float:

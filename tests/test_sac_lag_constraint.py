@@ -20,17 +20,11 @@ from tcl_sb3 import SACLag
 from tcl_sb3.common.envs import ActionThresholdEnv
 from tcl_sb3.common.lagrange import LagrangeMultiplier
 
+from .helpers import FAST_SACLAG
+
 COST_LIMIT = 0.1
 STEPS = 1000
-# Tiny, fast learners: SAC converges on this bandit-like task within STEPS
-FAST: dict[str, Any] = dict(
-    learning_starts=100,
-    batch_size=32,
-    gamma=0.5,
-    learning_rate=3e-3,
-    policy_kwargs=dict(net_arch=[16, 16]),
-    seed=0,
-)
+FAST = FAST_SACLAG
 LAG: dict[str, Any] = dict(cost_limit=COST_LIMIT, lagrange_lr=0.05, cost_window_steps=200)
 
 

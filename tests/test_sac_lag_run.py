@@ -27,26 +27,13 @@ from tcl_sb3.common.envs import ActionThresholdEnv, CostWrapper
 from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
 from tcl_sb3.sac_lag.sac_lag import twin_critic_loss
 
-from .helpers import TINY_SACLAG
+from .helpers import TINY_SACLAG, RecordLambda
 
 TINY: dict[str, Any] = {**TINY_SACLAG, "seed": 0}
 
 
 def make_toy(n_envs: int = 1, **kwargs: Any) -> DummyVecEnv:
     return make_vec_env(ActionThresholdEnv, n_envs=n_envs, seed=0, env_kwargs=kwargs)
-
-
-class RecordLambda(BaseCallback):
-    """A custom callback reading the algorithm's state at every step."""
-
-    def __init__(self) -> None:
-        super().__init__()
-        self.lambdas: list[float] = []
-
-    def _on_step(self) -> bool:
-        assert isinstance(self.model, SACLag)
-        self.lambdas.append(self.model.lagrange_multiplier)
-        return True
 
 
 def test_import_is_light() -> None:

@@ -12,20 +12,13 @@ import numpy as np
 import pytest
 import torch as th
 from stable_baselines3 import SAC
-from stable_baselines3.common.env_util import make_vec_env
-from stable_baselines3.common.vec_env import DummyVecEnv
 
 from tcl_sb3 import SACLag
-from tcl_sb3.common.envs import ActionThresholdEnv
 from tcl_sb3.sac_lag import CostReplayBuffer
 
-from .helpers import TINY_SACLAG
+from .helpers import TINY_SACLAG, assert_same_predictions, make_toy
 
 TINY = TINY_SACLAG
-
-
-def make_toy(n_envs: int = 1, seed: int = 0) -> DummyVecEnv:
-    return make_vec_env(ActionThresholdEnv, n_envs=n_envs, seed=seed, env_kwargs=dict(obs_dim=2))
 
 
 def assert_same_state_dicts(a: dict[str, Any], b: dict[str, Any]) -> None:
@@ -89,11 +82,7 @@ def test_save_load_round_trip(tmp_path: Path, lagrange_update: str) -> None:
     assert loaded.measured_cost() == model.measured_cost()
 
     # Same predictions
-    observations = np.random.default_rng(0).uniform(-1, 1, size=(32, 2)).astype(np.float32)
-    np.testing.assert_array_equal(
-        model.predict(observations, deterministic=True)[0],
-        loaded.predict(observations, deterministic=True)[0],
-    )
+    assert_same_predictions(model, loaded)
 
     # Training continues from the loaded state
     loaded.learn(40, reset_num_timesteps=False)
