@@ -110,19 +110,23 @@ def forbid_building(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 # ------------------------------------------------------------------ nets from a file
+def with_hidden_sizes(good: Path, path: Path, hidden_sizes: list[int]) -> Path:
+    """The constraint file ``good`` copied to ``path``, its reward net with ``hidden_sizes``."""
+    metadata = metadata_of(good)
+    metadata["terms"][1]["net"]["hidden_sizes"] = hidden_sizes
+    return with_metadata(good, path, metadata)
+
+
 def test_a_net_over_the_parameter_cap_is_refused_before_building(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     good = make_constraint().save(tmp_path / "c.npz")
     forbid_building(monkeypatch)
-    metadata = metadata_of(good)
-    metadata["terms"][1]["net"]["hidden_sizes"] = [60000, 60000]
-    bad = with_metadata(good, tmp_path / "wide.npz", metadata)
+    bad = with_hidden_sizes(good, tmp_path / "wide.npz", [60000, 60000])
     assert bad.stat().st_size < 50_000
     with cheap(), pytest.raises(ValueError, match="MAX_NET_PARAMETERS = 4,194,304"):
         LearnedConstraint.load(bad)
-    metadata["terms"][1]["net"]["hidden_sizes"] = [1] * (safe_load.MAX_HIDDEN_LAYERS + 1)
-    deep = with_metadata(good, tmp_path / "deep.npz", metadata)
+    deep = with_hidden_sizes(good, tmp_path / "deep.npz", [1] * (safe_load.MAX_HIDDEN_LAYERS + 1))
     with pytest.raises(ValueError, match="MAX_HIDDEN_LAYERS = 16"):
         LearnedConstraint.load(deep)
 
@@ -132,9 +136,8 @@ def test_net_shapes_are_checked_against_the_stored_weights_before_building(
 ) -> None:
     good = make_constraint().save(tmp_path / "c.npz")
     forbid_building(monkeypatch)
-    metadata = metadata_of(good)
-    metadata["terms"][1]["net"]["hidden_sizes"] = [64, 64]  # the stored weights are [8, 8]
-    bad = with_metadata(good, tmp_path / "bad.npz", metadata)
+    # The stored weights are [8, 8].
+    bad = with_hidden_sizes(good, tmp_path / "bad.npz", [64, 64])
     with pytest.raises(ValueError, match=r"reward.mlp.0.weight has shape \(8, 5\).*\(64, 5\)"):
         LearnedConstraint.load(bad)
     entries = entries_of(good)
