@@ -8,12 +8,15 @@ with the command and the hardware: CPU model and signature, package versions)::
     python benchmarks/speed.py panda --steps 2000
 
 ``learners``: SB3's SAC and the constrained learners (``--algos``: SACLag, TQCLag,
-CrossQLag) train on ``--env`` (default ``TCL/WallFollow-v0``, whose ``info["cost"]`` SAC
-ignores; ``Pendulum-v1`` gets a synthetic cost ``1[|theta_dot| > 4]`` through
+CrossQLag; sb3-contrib's TQC and CrossQ on request) train on ``--env`` (default
+``TCL/WallFollow-v0``, whose ``info["cost"]`` the unconstrained learners ignore;
+``Pendulum-v1`` gets a synthetic cost ``1[|theta_dot| > 4]`` through
 :class:`tcl_sb3.common.envs.CostWrapper`), with the same network (``--net-arch``, default
 [64, 64] for the actor and every critic), batch size (256), steps, one gradient step per
-env step and one torch thread; each repeat rotates which learner goes first, and the
-medians and per-repeat ratios to SAC are reported. Each learner keeps its own algorithm's
+env step and one torch thread. In each repeat every learner runs next to a SAC run of
+its own (the pair's order alternating between repeats), and its ratio is to that run:
+the cores' load drifts over minutes. Medians and per-repeat ratios are reported. Each
+learner keeps its own algorithm's
 other defaults (TQC: 2 critics x 25 quantiles; CrossQ: batch-renorm critics without
 targets, an actor update every 3 critic updates). Speed is env steps per second of
 ``learn()`` from the first training step on (the ``learning_starts`` warm-up is not
@@ -111,8 +114,10 @@ OPTIMIZERS: dict[str, tuple[dict[str, Any] | None, dict[str, Any] | None]] = {
 }
 
 
-#: --algos: the learners ``learners`` can time, SB3's SAC first (the reference).
-LEARNERS = ("SAC", "SACLag", "TQCLag", "CrossQLag")
+#: --algos: the learners ``learners`` can time, SB3's SAC first (the reference); sb3-contrib's
+#: unconstrained TQC and CrossQ are there to compare with their Lagrangian versions.
+LEARNERS = ("SAC", "SACLag", "TQCLag", "CrossQLag", "TQC", "CrossQ")
+DEFAULT_LEARNERS = ("SAC", "SACLag", "TQCLag", "CrossQLag")
 
 
 def make_learner_env(env_id: str) -> gym.Env[Any, Any]:
@@ -127,6 +132,7 @@ def make_learner_env(env_id: str) -> gym.Env[Any, Any]:
 
 def learner_speed(algo: str, args: argparse.Namespace, seed: int) -> float:
     """Env steps/s of one training run of ``algo`` (one of :data:`LEARNERS`)."""
+    from sb3_contrib import TQC, CrossQ
     from stable_baselines3 import SAC
     from stable_baselines3.common.base_class import BaseAlgorithm
     from stable_baselines3.common.callbacks import BaseCallback
@@ -148,7 +154,8 @@ def learner_speed(algo: str, args: argparse.Namespace, seed: int) -> float:
             return True
 
     env = make_learner_env(args.env)
-    optimizer_kwargs = OPTIMIZERS[args.optimizer][0 if algo == "SAC" else 1]
+    sb3 = algo in ("SAC", "TQC", "CrossQ")
+    optimizer_kwargs = OPTIMIZERS[args.optimizer][0 if sb3 else 1]
     policy_kwargs: dict[str, Any] = {"net_arch": args.net_arch}
     if optimizer_kwargs is not None:
         policy_kwargs["optimizer_kwargs"] = optimizer_kwargs
@@ -163,8 +170,8 @@ def learner_speed(algo: str, args: argparse.Namespace, seed: int) -> float:
         cost_limit=args.cost_limit, initial_lagrange_multiplier=args.initial_lambda
     )
     model: BaseAlgorithm
-    if algo == "SAC":
-        model = SAC("MlpPolicy", env, **common)
+    if algo in ("SAC", "TQC", "CrossQ"):
+        model = {"SAC": SAC, "TQC": TQC, "CrossQ": CrossQ}[algo]("MlpPolicy", env, **common)
     elif algo == "SACLag":
         model = SACLag("MlpPolicy", env, **constraint, **common)
     elif algo == "TQCLag":
@@ -182,24 +189,28 @@ def learners(args: argparse.Namespace) -> dict[str, Any]:
     import torch
 
     torch.set_num_threads(args.threads)
-    algos = ["SAC", *(a for a in args.algos if a != "SAC")]
+    algos = [a for a in args.algos if a != "SAC"]
     speeds: dict[str, list[float]] = {algo: [] for algo in algos}
+    paired_sac: dict[str, list[float]] = {algo: [] for algo in algos}
     for repeat in range(args.repeats):
-        # Each repeat rotates which learner goes first (the cores' load drifts)
-        shift = repeat % len(algos)
-        for algo in algos[shift:] + algos[:shift]:
-            speeds[algo].append(learner_speed(algo, args, seed=repeat))
-            print(f"repeat {repeat} {algo:9s} {speeds[algo][-1]:7.1f} steps/s", flush=True)
+        # Each learner runs next to its own SAC run (the cores' load drifts over minutes),
+        # the pair's order alternating between repeats
+        for algo in algos:
+            for name in ("SAC", algo) if repeat % 2 == 0 else (algo, "SAC"):
+                speed = learner_speed(name, args, seed=repeat)
+                (paired_sac[algo] if name == "SAC" else speeds[algo]).append(speed)
+                print(f"repeat {repeat} {name:9s} {speed:7.1f} steps/s", flush=True)
     ratios = {
-        algo: [x / sac for x, sac in zip(speeds[algo], speeds["SAC"], strict=True)]
+        algo: [x / sac for x, sac in zip(speeds[algo], paired_sac[algo], strict=True)]
         for algo in algos
     }
-    medians = {algo: statistics.median(values) for algo, values in speeds.items()}
     print_table(
-        ["learner", "steps/s (median)", "steps/s (per repeat)", "/ SAC (median)",
-         "/ SAC (per repeat)"],
+        ["learner", "steps/s (median)", "steps/s (per repeat)", "its SAC run (per repeat)",
+         "/ SAC (median)", "/ SAC (per repeat)"],
         [
-            [algo, f"{medians[algo]:.1f}", ", ".join(f"{x:.1f}" for x in speeds[algo]),
+            [algo, f"{statistics.median(speeds[algo]):.1f}",
+             ", ".join(f"{x:.1f}" for x in speeds[algo]),
+             ", ".join(f"{x:.1f}" for x in paired_sac[algo]),
              f"{statistics.median(ratios[algo]):.3f}",
              ", ".join(f"{r:.3f}" for r in ratios[algo])]
             for algo in algos
@@ -208,8 +219,9 @@ def learners(args: argparse.Namespace) -> dict[str, Any]:
     return {
         "env": args.env,
         "optimizer": args.optimizer,
+        "clock": args.clock,
         "speeds": speeds,
-        "medians": medians,
+        "paired_sac_speeds": paired_sac,
         "ratios_to_sac": ratios,
         "median_ratio_to_sac": {algo: statistics.median(r) for algo, r in ratios.items()},
     }
@@ -383,7 +395,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     p = sub.add_parser("learners", help="the constrained learners next to SB3's SAC: steps/s")
     p.add_argument("--env", default="TCL/WallFollow-v0", help="env id (info['cost'])")
     p.add_argument(
-        "--algos", nargs="+", choices=LEARNERS, default=list(LEARNERS), help="learners to time"
+        "--algos",
+        nargs="+",
+        choices=LEARNERS,
+        default=list(DEFAULT_LEARNERS),
+        help="learners to time (SAC always runs, as the reference)",
     )
     p.add_argument("--steps", type=int, default=3000, help="env steps per run")
     p.add_argument("--repeats", type=int, default=3, help="runs of each algorithm")
