@@ -16,9 +16,8 @@ CrossQLag; sb3-contrib's TQC and CrossQ on request) train on ``--env`` (default
 env step and one torch thread. In each repeat every learner runs next to a SAC run of
 its own (the pair's order alternating between repeats), and its ratio is to that run:
 the cores' load drifts over minutes. Medians and per-repeat ratios are reported. Each
-learner keeps its own algorithm's
-other defaults (TQC: 2 critics x 25 quantiles; CrossQ: batch-renorm critics without
-targets, an actor update every 3 critic updates). Speed is env steps per second of
+learner keeps its own algorithm's other defaults (TQC: 2 critics x 25 quantiles; CrossQ:
+batch-renorm critics without targets, an actor update every 3 critic updates). Speed is env steps per second of
 ``learn()`` from the first training step on (the ``learning_starts`` warm-up is not
 timed). The constrained learners run with ``cost_limit=0`` and ``lambda = 1`` from the
 start, so their cost term is on at every step (the worst case). ``--optimizer defaults``
