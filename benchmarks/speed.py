@@ -12,17 +12,17 @@ CrossQLag; sb3-contrib's TQC and CrossQ on request) train on ``--env`` (default
 ``TCL/WallFollow-v0``, whose ``info["cost"]`` the unconstrained learners ignore;
 ``Pendulum-v1`` gets a synthetic cost ``1[|theta_dot| > 4]`` through
 :class:`tcl_sb3.common.envs.CostWrapper`), with the same network (``--net-arch``, default
-[64, 64] for the actor and every critic), batch size (256), steps, one gradient step per
-env step and one torch thread. In each repeat every learner runs next to a SAC run of
-its own (the pair's order alternating between repeats), and its ratio is to that run:
-the cores' load drifts over minutes. Medians and per-repeat ratios are reported. Each
-learner keeps its own algorithm's other defaults (TQC: 2 critics x 25 quantiles; CrossQ:
-batch-renorm critics without targets, an actor update every 3 critic updates). Speed is env steps per second of
-``learn()`` from the first training step on (the ``learning_starts`` warm-up is not
-timed). The constrained learners run with ``cost_limit=0`` and ``lambda = 1`` from the
-start, so their cost term is on at every step (the worst case). ``--optimizer defaults``
-compares each as shipped (SB3's SAC: PyTorch's per-tensor Adam loop on CPU; the
-constrained learners: fused Adam); ``loop`` and ``fused`` give all the same Adam.
+[64, 64] for the actor and every critic), batch size (256), steps, one gradient step per env
+step and one torch thread. In each repeat every learner runs next to a SAC run of its own
+(the pair's order alternating between repeats), and its ratio is to that run: the cores'
+load drifts over minutes. Medians and per-repeat ratios are reported. Each learner keeps its
+own algorithm's other defaults (TQC: 2 critics x 25 quantiles; CrossQ: batch-renorm critics
+without targets, an actor update every 3 critic updates). Speed is env steps per second of
+``learn()`` from the first training step on (the ``learning_starts`` warm-up is not timed).
+The constrained learners run with ``cost_limit=0`` and ``lambda = 1`` from the start, so
+their cost term is on at every step (the worst case). ``--optimizer defaults`` compares each
+as shipped (SB3's SAC: PyTorch's per-tensor Adam loop on CPU; the constrained learners:
+fused Adam); ``loop`` and ``fused`` give all the same Adam.
 
 ``envs``: each 2D env on its demonstration scenario, uniform random actions, reset every
 100 steps: steps/s of the bare env (``env.unwrapped.step``) and through ``gym.make``'s
