@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
+import torch as th
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecEnv
@@ -86,3 +88,29 @@ def assert_expert_succeeds_and_greedy_violates(
         assert info["is_success"] and cost == 0.0, (seed, cost, info)
         info, cost = run_episode(env, greedy, seed)
         assert cost > greedy_cost_above and not info["is_success"], (seed, cost, info)
+
+
+def assert_same_state_dicts(a: dict[str, Any], b: dict[str, Any]) -> None:
+    """Two (nested) state dicts hold equal tensors and values."""
+    assert a.keys() == b.keys()
+    for key in a:
+        if isinstance(a[key], th.Tensor):
+            assert th.equal(a[key], b[key]), key
+        elif isinstance(a[key], dict):
+            assert_same_state_dicts(a[key], b[key])
+        elif isinstance(a[key], list):
+            assert len(a[key]) == len(b[key]), key
+            for x, y in zip(a[key], b[key], strict=True):
+                assert_same_state_dicts(x, y) if isinstance(x, dict) else (x == y)
+        else:
+            assert a[key] == b[key], key
+
+
+def tensorboard_scalars(tb_dir: Path) -> tuple[Path, set[str]]:
+    """The one run folder under ``tb_dir`` and the scalar tags logged in it."""
+    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
+
+    (run_dir,) = tb_dir.iterdir()
+    events = EventAccumulator(str(run_dir))
+    events.Reload()
+    return run_dir, set(events.Tags()["scalars"])

@@ -20,7 +20,15 @@ from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 from tcl_sb3 import CrossQLag, SACLag, TQCLag
 from tcl_sb3.common.envs import ActionThresholdEnv
 
-from .helpers import FAST_SACLAG, TINY_SACLAG, RecordLambda, assert_same_predictions, make_toy
+from .helpers import (
+    FAST_SACLAG,
+    TINY_SACLAG,
+    RecordLambda,
+    assert_same_predictions,
+    assert_same_state_dicts,
+    make_toy,
+    tensorboard_scalars,
+)
 
 LEARNERS = [SACLag, TQCLag, CrossQLag]
 Learner = type[SACLag] | type[TQCLag] | type[CrossQLag]
@@ -37,8 +45,6 @@ def tiny(learner: Learner, **kwargs: Any) -> dict[str, Any]:
 
 @pytest.mark.parametrize("learner", LEARNERS)
 def test_vec_env_callbacks_progress_bar_tensorboard(learner: Learner, tmp_path: Path) -> None:
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
     eval_callback = EvalCallback(make_toy(), n_eval_episodes=2, eval_freq=50, warn=False)
     checkpoint = CheckpointCallback(save_freq=60, save_path=str(tmp_path / "ckpt"))
     record = RecordLambda()
@@ -60,11 +66,8 @@ def test_vec_env_callbacks_progress_bar_tensorboard(learner: Learner, tmp_path: 
     assert eval_callback.last_mean_reward != -np.inf
     assert "rl_model_120_steps.zip" in {p.name for p in (tmp_path / "ckpt").iterdir()}
 
-    (run_dir,) = (tmp_path / "tb").iterdir()
+    run_dir, tags = tensorboard_scalars(tmp_path / "tb")
     assert run_dir.name.startswith(learner.__name__)
-    events = EventAccumulator(str(run_dir))
-    events.Reload()
-    tags = set(events.Tags()["scalars"])
     for tag in (
         "train/lagrange_multiplier",
         "train/cost_critic_loss",
@@ -73,15 +76,6 @@ def test_vec_env_callbacks_progress_bar_tensorboard(learner: Learner, tmp_path: 
         "train/actor_loss",
     ):
         assert tag in tags, f"{tag} not logged; got {sorted(tags)}"
-
-
-def assert_same_state_dicts(a: dict[str, Any], b: dict[str, Any]) -> None:
-    assert a.keys() == b.keys()
-    for key in a:
-        if isinstance(a[key], th.Tensor):
-            assert th.equal(a[key], b[key]), key
-        elif isinstance(a[key], dict):
-            assert_same_state_dicts(a[key], b[key])
 
 
 @pytest.mark.parametrize("learner", LEARNERS)

@@ -27,7 +27,7 @@ from tcl_sb3.common.envs import ActionThresholdEnv, CostWrapper
 from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
 from tcl_sb3.sac_lag.sac_lag import twin_critic_loss
 
-from .helpers import TINY_SACLAG, RecordLambda
+from .helpers import TINY_SACLAG, RecordLambda, tensorboard_scalars
 
 TINY: dict[str, Any] = {**TINY_SACLAG, "seed": 0}
 
@@ -70,8 +70,6 @@ def test_toy_env_passes_checks() -> None:
 
 
 def test_vec_env_callbacks_progress_bar_tensorboard(tmp_path: Any) -> None:
-    from tensorboard.backend.event_processing.event_accumulator import EventAccumulator
-
     eval_callback = EvalCallback(make_toy(), n_eval_episodes=2, eval_freq=50, warn=False)
     checkpoint = CheckpointCallback(
         save_freq=60, save_path=str(tmp_path / "ckpt"), save_replay_buffer=True
@@ -96,10 +94,7 @@ def test_vec_env_callbacks_progress_bar_tensorboard(tmp_path: Any) -> None:
     assert {"rl_model_120_steps.zip", "rl_model_replay_buffer_120_steps.pkl"} <= saved
     assert model.ep_cost_buffer is not None and len(model.ep_cost_buffer) == 20
 
-    (run_dir,) = (tmp_path / "tb").iterdir()
-    events = EventAccumulator(str(run_dir))
-    events.Reload()
-    tags = set(events.Tags()["scalars"])
+    _, tags = tensorboard_scalars(tmp_path / "tb")
     for tag in (
         "train/lagrange_multiplier",
         "train/cost_critic_loss",

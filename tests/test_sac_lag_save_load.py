@@ -16,24 +16,9 @@ from stable_baselines3 import SAC
 from tcl_sb3 import SACLag
 from tcl_sb3.sac_lag import CostReplayBuffer
 
-from .helpers import TINY_SACLAG, assert_same_predictions, make_toy
+from .helpers import TINY_SACLAG, assert_same_predictions, assert_same_state_dicts, make_toy
 
 TINY = TINY_SACLAG
-
-
-def assert_same_state_dicts(a: dict[str, Any], b: dict[str, Any]) -> None:
-    assert a.keys() == b.keys()
-    for key in a:
-        if isinstance(a[key], th.Tensor):
-            assert th.equal(a[key], b[key]), key
-        elif isinstance(a[key], dict):
-            assert_same_state_dicts(a[key], b[key])
-        elif isinstance(a[key], list):
-            assert len(a[key]) == len(b[key]), key
-            for x, y in zip(a[key], b[key], strict=True):
-                assert_same_state_dicts(x, y) if isinstance(x, dict) else (x == y)
-        else:
-            assert a[key] == b[key], key
 
 
 @pytest.mark.parametrize("lagrange_update", ["gradient", "pid"])
