@@ -110,6 +110,14 @@ def forbid_building(monkeypatch: pytest.MonkeyPatch) -> None:
 
 
 # ------------------------------------------------------------------ nets from a file
+@pytest.fixture
+def good(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> Path:
+    """A saved constraint file; from here on, building a net fails the test."""
+    path = make_constraint().save(tmp_path / "c.npz")
+    forbid_building(monkeypatch)
+    return path
+
+
 def with_hidden_sizes(good: Path, path: Path, hidden_sizes: list[int]) -> Path:
     """The constraint file ``good`` copied to ``path``, its reward net with ``hidden_sizes``."""
     metadata = metadata_of(good)
@@ -118,10 +126,8 @@ def with_hidden_sizes(good: Path, path: Path, hidden_sizes: list[int]) -> Path:
 
 
 def test_a_net_over_the_parameter_cap_is_refused_before_building(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    good: Path, tmp_path: Path
 ) -> None:
-    good = make_constraint().save(tmp_path / "c.npz")
-    forbid_building(monkeypatch)
     bad = with_hidden_sizes(good, tmp_path / "wide.npz", [60000, 60000])
     assert bad.stat().st_size < 50_000
     with cheap(), pytest.raises(ValueError, match="MAX_NET_PARAMETERS = 4,194,304"):
@@ -132,10 +138,8 @@ def test_a_net_over_the_parameter_cap_is_refused_before_building(
 
 
 def test_net_shapes_are_checked_against_the_stored_weights_before_building(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    good: Path, tmp_path: Path
 ) -> None:
-    good = make_constraint().save(tmp_path / "c.npz")
-    forbid_building(monkeypatch)
     # The stored weights are [8, 8].
     bad = with_hidden_sizes(good, tmp_path / "bad.npz", [64, 64])
     with pytest.raises(ValueError, match=r"reward.mlp.0.weight has shape \(8, 5\).*\(64, 5\)"):
