@@ -19,9 +19,8 @@
 
 Both learners of steps 2 and 3 mix the demonstrations into their minibatches
 (``demonstration_ratio``; SACLag's ``demonstrations``), relabelled with the new task's
-reward and, for the transfer, the *learned* cost: prior data of a related task, which is
-what makes SACLag find the goal in this budget (without it SACLag froze near the start of
-WallFollow in every run we measured, ``docs/algorithms/sac_lag.md``).
+reward and, for the transfer, the *learned* cost: prior data of a related task, which
+lets SACLag find the goal in this budget (``docs/algorithms/sac_lag.md``).
 """
 
 from __future__ import annotations
