@@ -470,6 +470,21 @@ def readme(name: str) -> str:
             "`envs.json` holds the rows, the command and the hardware "
             "(`python benchmarks/speed.py envs --help`).",
         ]
+        learners_file = folder / "learners.json"
+        if learners_file.is_file():
+            learners = _load(learners_file)
+            lines += [
+                "",
+                "## Learner speed: env steps/s of the constrained learners next to SB3's SAC",
+                "",
+                *_commands([learners["command"]]),
+                "",
+                f"Hardware and software: {speed_hardware(learners)}.",
+                "",
+                "`learners.json` holds each learner's steps/s per repeat, the SAC run paired "
+                "with it and the ratios; the table and what it means: the Speed section of "
+                "`docs/algorithms/sac_lag.md`.",
+            ]
     else:
         raw = load_results(folder)
         lines += [
