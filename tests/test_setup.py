@@ -20,8 +20,15 @@ def test_install_script_parses() -> None:
 @pytest.mark.skipif(shutil.which("make") is None, reason="make is not installed")
 @pytest.mark.parametrize(("target", "command"), [("test", "pytest -n 2"), ("demo", "tcl demo")])
 def test_make_targets_install_then_run(target: str, command: str) -> None:
+    # Under `make test` this runs in a sub-make: keep the outer make's state out of it.
+    env = {k: v for k, v in os.environ.items() if k not in ("MAKEFLAGS", "MAKELEVEL", "MFLAGS")}
     out = subprocess.run(
-        ["make", "-n", target], cwd=ROOT, check=True, capture_output=True, text=True
+        ["make", "--no-print-directory", "-n", target],
+        cwd=ROOT,
+        env=env,
+        check=True,
+        capture_output=True,
+        text=True,
     ).stdout
     lines = out.splitlines()
     assert lines[0] == "scripts/install.sh .venv"
