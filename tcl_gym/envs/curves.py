@@ -172,6 +172,47 @@ def resolve_curve(
     return Curve(pts)
 
 
+@dataclass(frozen=True)
+class SinusoidFamily:
+    """A family ``y = f(x, params)`` with parameters drawn uniformly in ``[low, high]``.
+
+    A module-level class rather than a closure, so that environments holding one pickle.
+
+    Attributes:
+        f: ``f(x, params)`` vectorised over ``x``; a module-level function (it is pickled
+            by reference).
+        low: Lower bounds of the parameters.
+        high: Upper bounds of the parameters.
+        x_range: Sampled x range.
+        label: Format string for the curve name, filled with the parameters.
+        n: Number of vertices.
+    """
+
+    f: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]]
+    low: tuple[float, ...]
+    high: tuple[float, ...]
+    x_range: tuple[float, float]
+    label: str
+    n: int = 201
+
+    def __call__(self, rng: np.random.Generator) -> Curve:
+        """Draw one curve from ``rng``."""
+        params = rng.uniform(np.asarray(self.low), np.asarray(self.high))
+        xs = np.linspace(self.x_range[0], self.x_range[1], self.n)
+        return Curve(np.stack([xs, self.f(xs, params)], axis=1), name=self.label.format(*params))
+
+
+@dataclass(frozen=True)
+class FixedCurve:
+    """The family of one curve: every draw returns ``curve`` (picklable, unlike a lambda)."""
+
+    curve: Curve
+
+    def __call__(self, rng: np.random.Generator) -> Curve:
+        """Return the curve; ``rng`` is not used."""
+        return self.curve
+
+
 def sinusoid_family(
     f: Callable[[NDArray[np.float64], NDArray[np.float64]], NDArray[np.float64]],
     low: Any,
@@ -179,11 +220,11 @@ def sinusoid_family(
     x_range: tuple[float, float],
     label: str,
     n: int = 201,
-) -> CurveFamily:
-    """A family ``y = f(x, params)`` with parameters drawn uniformly in ``[low, high]``.
+) -> SinusoidFamily:
+    """A :class:`SinusoidFamily` ``y = f(x, params)``, parameters uniform in ``[low, high]``.
 
     Args:
-        f: ``f(x, params)`` vectorised over ``x``.
+        f: ``f(x, params)`` vectorised over ``x``, a module-level function.
         low: Lower bounds of the parameters.
         high: Upper bounds of the parameters.
         x_range: Sampled x range.
@@ -191,14 +232,13 @@ def sinusoid_family(
         n: Number of vertices.
 
     Returns:
-        A function drawing one curve from a generator.
+        The family: call it with a generator to draw one curve.
     """
-    low_arr = np.asarray(low, dtype=np.float64)
-    high_arr = np.asarray(high, dtype=np.float64)
-    xs = np.linspace(x_range[0], x_range[1], n)
-
-    def draw(rng: np.random.Generator) -> Curve:
-        params = rng.uniform(low_arr, high_arr)
-        return Curve(np.stack([xs, f(xs, params)], axis=1), name=label.format(*params))
-
-    return draw
+    return SinusoidFamily(
+        f,
+        tuple(float(v) for v in np.asarray(low, dtype=np.float64).reshape(-1)),
+        tuple(float(v) for v in np.asarray(high, dtype=np.float64).reshape(-1)),
+        (float(x_range[0]), float(x_range[1])),
+        label,
+        int(n),
+    )

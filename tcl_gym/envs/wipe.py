@@ -24,6 +24,7 @@ from tcl_gym.envs.curves import (
     Curve,
     CurveFamily,
     CurveSpec,
+    FixedCurve,
     check_span,
     resolve_curve,
     sinusoid_family,
@@ -348,7 +349,7 @@ class WipeEnv(ConstrainedEnv):
             _demo_surface, x_range, n=surface_vertices, name="demo: 0.1 cos(pi x / 2)"
         )
         families: dict[str, CurveFamily] = {
-            "demo": lambda _rng: demo,
+            "demo": FixedCurve(demo),
             "sinusoidal": sinusoid_family(
                 _sinusoid,
                 [-SINUSOID_AMPLITUDE],

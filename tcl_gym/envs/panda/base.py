@@ -284,13 +284,29 @@ class OperationalSpaceController:
         self._rotvec = np.zeros(3)
         self._error = np.zeros(6)
         self._stack = np.zeros((7, 2))
+        self._bind_views()
+
+    #: The attributes that are views into ``self.data``: a copy rebuilds them.
+    _VIEWS: ClassVar[tuple[str, ...]] = ("_qvel", "_qpos_view", "_bias", "_xpos", "_xmat")
+
+    def _bind_views(self) -> None:
         # Views into MjData's buffers (fixed for the data's life): reading them through
         # the attributes would build a new array at every access, 1000 times a second.
+        data = self.data
         self._qvel = data.qvel[self._dof]
         self._qpos_view = data.qpos[self._qpos]
         self._bias = data.qfrc_bias[self._dof]
         self._xpos = data.site_xpos[self.site_id]
         self._xmat = data.site_xmat[self.site_id]
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The state without the views into ``data`` (copied, they would alias the old one)."""
+        return {k: v for k, v in self.__dict__.items() if k not in self._VIEWS}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore the state and view the (copied) ``data``, as ``copy`` and ``pickle`` do."""
+        self.__dict__.update(state)
+        self._bind_views()
 
     @property
     def posture(self) -> FloatArray:
@@ -619,6 +635,10 @@ class PandaEnv(ConstrainedEnv):
 
     def _draw(self, canvas: Any) -> None:  # pragma: no cover - 3D rendering
         raise NotImplementedError("Panda environments render with MuJoCo, not a 2D canvas.")
+
+    def __getstate__(self) -> dict[str, Any]:
+        """The state without the renderer, which holds an OpenGL context (made again lazily)."""
+        return {**self.__dict__, "_renderer": None}
 
     def close(self) -> None:
         """Free the renderer and close the human-mode window, if any."""
