@@ -4,7 +4,8 @@
   TCL learns a constraint from the shipped demonstrations, SACLag reuses it in a novel
   scenario, and the result is evaluated with the ground-truth cost next to the
   demonstration expert and an unconstrained SAC; prints a table, writes ``metrics.json``
-  and a figure of the learned constraint against the true one.
+  and a figure of the learned constraint against the true one. On a terminal, one live
+  progress bar per phase (``--no-progress``: none).
 * ``tcl demos``: record demonstrations in imitation's format.
 * ``tcl bench``: the paper's comparison (:mod:`tcl_sb3.benchmark`).
 
@@ -52,6 +53,7 @@ def demo(args: argparse.Namespace) -> int:
     """The main job (``tcl demo``): learn, transfer, evaluate; see :mod:`tcl_sb3.pipeline`."""
     import logging
 
+    from tcl_sb3.common.progress import ProgressBars
     from tcl_sb3.pipeline import PipelineConfig, run_pipeline
 
     config = PipelineConfig(
@@ -73,9 +75,11 @@ def demo(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise UsageError(str(exc)) from exc
     check_output_folder(args.out)
-    logging.basicConfig(level=logging.INFO, format="%(message)s")
+    # (to sys.stderr as it is at each line: the bars redirect it to print above them)
+    logging.basicConfig(level=logging.INFO, format="%(message)s", stream=_CurrentStderr())
     start = time.perf_counter()
-    summary = run_pipeline(config)
+    with ProgressBars(enabled=config.progress) as bars:
+        summary = run_pipeline(config, bars if bars.enabled else None)
     minutes = (time.perf_counter() - start) / 60
     print(
         f"\n{config.env_id}, novel scenario {config.scenario!r} "
@@ -108,6 +112,16 @@ def demo(args: argparse.Namespace) -> int:
         f"wrote {summary['files']['metrics']} and {summary['files']['figure']} in {minutes:.1f} min"
     )
     return 0
+
+
+class _CurrentStderr:
+    """A stream that writes to whatever ``sys.stderr`` is at the time."""
+
+    def write(self, text: str) -> int:
+        return sys.stderr.write(text)
+
+    def flush(self) -> None:
+        sys.stderr.flush()
 
 
 def _load_policy(expert: str, env: Any) -> tuple[Any, str]:
@@ -255,7 +269,11 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--workers", type=int, default=2, help="processes for the two trainings")
     p.add_argument("--out", default="runs/demo", help="output folder")
-    p.add_argument("--no-progress", action="store_true", help="no progress bars")
+    p.add_argument(
+        "--no-progress",
+        action="store_true",
+        help="no progress bars (none are drawn where stderr is not a terminal)",
+    )
     p.set_defaults(func=demo)
 
     d = sub.add_parser(

@@ -17,6 +17,10 @@
    figure of the learned cost against the variable the true constraint reads (e.g.
    ``d_wall``), with the decomposition correlations of the paper's Fig. corr.
 
+Every phase reports its progress (env steps of each training, evaluation episodes) to a
+:class:`~tcl_sb3.common.progress.ProgressHook`, also from the worker processes of steps
+2-3: ``tcl demo`` draws them as one bar per phase.
+
 Both learners of steps 2 and 3 mix the demonstrations into their minibatches
 (``demonstration_ratio``; SACLag's ``demonstrations``), relabelled with the new task's
 reward and, for the transfer, the *learned* cost: prior data of a related task, which
@@ -26,6 +30,7 @@ lets SACLag find the goal in this budget (``docs/algorithms/sac_lag.md``).
 from __future__ import annotations
 
 import concurrent.futures
+import contextlib
 import logging
 import math
 import multiprocessing
@@ -42,6 +47,13 @@ import tcl_gym  # noqa: F401  (registers the TCL/ ids)
 from tcl_gym import env_class
 from tcl_sb3.common.checks import check_seed
 from tcl_sb3.common.io import write_json_atomic
+from tcl_sb3.common.progress import (
+    ProgressBars,
+    ProgressCallback,
+    ProgressHook,
+    QueueHook,
+    drain,
+)
 from tcl_sb3.experts import demonstration_expert
 from tcl_sb3.tcl.tcl import DEFAULT_LEARN_TIMESTEPS
 
@@ -77,7 +89,8 @@ class PipelineConfig:
             mirror symmetry, e.g. TrayCarry's left-right one) to ``D_E`` of TCL and to the
             demonstrations mixed into the transfer and reference learners.
         out: Output folder.
-        progress: Show progress bars.
+        progress: Draw progress bars (:class:`~tcl_sb3.common.progress.ProgressBars`, on
+            a terminal) when :func:`run_pipeline` is given no progress hook of its own.
     """
 
     env_id: str = "TCL/WallFollow-v0"
@@ -170,7 +183,8 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
 
     Args:
         job: ``kind`` (``"transfer"``, ``"sac"`` or ``"true_cost"``) and the config fields
-            it needs.
+            it needs; ``label``, and ``progress``, a
+            :class:`~tcl_sb3.common.progress.ProgressHook` (``None``: no reports).
 
     Returns:
         ``metrics`` (of :meth:`RolloutMetrics.as_dict`), ``train_seconds`` and the
@@ -179,7 +193,6 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
     import torch
 
     from tcl_sb3.demonstrations import load_demonstrations, mirror_demonstrations
-    from tcl_sb3.evaluation import evaluate
     from tcl_sb3.sac_lag import SACLag
     from tcl_sb3.transfer import transfer, with_transfer_multiplier
 
@@ -194,6 +207,9 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
     if demos is not None and job.get("mirror_demonstrations", False):
         # in the env they were recorded in (the demonstration scenario)
         demos = mirror_demonstrations(demos, gym.make(env_id))
+    hook: ProgressHook | None = job.get("progress")
+    label = str(job.get("label", job["kind"]))
+    callback = None if hook is None else ProgressCallback(hook, label)
     start = time.perf_counter()
     if job["kind"] == "transfer":
         model = transfer(
@@ -204,6 +220,7 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
             demonstration_ratio=ratio,
             cost_mode=job["cost_mode"],
             total_timesteps=int(job["steps"]),
+            callback=callback,
             **job.get("saclag_kwargs", {}),
             seed=seed,
             **common,
@@ -223,18 +240,64 @@ def _train_and_evaluate(job: Mapping[str, Any]) -> dict[str, Any]:
             seed=seed,
             **common,
         )
-        model.learn(int(job["steps"]))
+        model.learn(int(job["steps"]), callback=callback)
     seconds = time.perf_counter() - start
     path = Path(job["out"]) / f"{job['kind']}_policy.zip"
     model.save(path)
-    metrics = evaluate(
+    metrics = _evaluate(
         model,
         env_id,
-        env_kwargs=env_kwargs,
-        n_episodes=int(job["episodes"]),
+        env_kwargs,
+        episodes=int(job["episodes"]),
         seed=int(job["eval_seed"]),
+        hook=hook,
+        task=f"{label}: evaluation",
     )
     return {"metrics": metrics.as_dict(), "train_seconds": seconds, "model": str(path)}
+
+
+class _EpisodeEnds(gym.Wrapper[Any, Any, Any, Any]):
+    """Calls ``on_end()`` at the end of every episode of the wrapped env."""
+
+    def __init__(self, env: gym.Env[Any, Any], on_end: Callable[[], None]) -> None:
+        super().__init__(env)
+        self._on_end = on_end
+
+    def step(self, action: Any) -> tuple[Any, Any, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        if terminated or truncated:
+            self._on_end()
+        return obs, reward, terminated, truncated, info
+
+
+def _evaluate(
+    policy: Any,
+    env_id: str,
+    env_kwargs: Mapping[str, Any],
+    *,
+    episodes: int,
+    seed: int,
+    hook: ProgressHook | None,
+    task: str,
+) -> Any:
+    """:func:`~tcl_sb3.evaluation.evaluate`, reporting each finished episode to ``hook``."""
+    from tcl_sb3.evaluation import evaluate
+
+    if hook is None:
+        return evaluate(policy, env_id, env_kwargs=env_kwargs, n_episodes=episodes, seed=seed)
+    report = hook
+    finished = 0
+
+    def one_more() -> None:
+        nonlocal finished
+        finished += 1
+        report(task, finished, episodes, "episodes")
+
+    def make() -> gym.Env[Any, Any]:
+        return _EpisodeEnds(gym.make(env_id, **dict(env_kwargs)), one_more)
+
+    report(task, 0, episodes, "episodes")
+    return evaluate(policy, make, n_episodes=episodes, seed=seed)
 
 
 def constraint_samples(
@@ -334,11 +397,17 @@ def plot_constraint(
     return path
 
 
-def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
+def run_pipeline(config: PipelineConfig, progress: ProgressHook | None = None) -> dict[str, Any]:
     """Learn the constraint, transfer it, evaluate against the references (module doc).
 
     Args:
         config: Budgets and choices.
+        progress: Receives the progress of every phase (tasks ``"TCL"``,
+            ``"SACLag transfer"``, ``"SAC reference"`` in env steps, and their
+            ``": evaluation"`` and the demonstration expert's in episodes), in this
+            process also where the trainings run in workers. ``None``: rich bars on a
+            terminal if ``config.progress`` (:class:`~tcl_sb3.common.progress.ProgressBars`),
+            else nothing.
 
     Returns:
         The results (also written to ``config.out / "metrics.json"``): per policy its
@@ -349,10 +418,15 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
     """
     import torch
 
-    from tcl_sb3.evaluation import decomposition_correlations, evaluate
+    from tcl_sb3.evaluation import decomposition_correlations
     from tcl_sb3.tcl import TCL
 
     config.validate()
+    if progress is None and config.progress:
+        bars = ProgressBars()
+        if bars.enabled:
+            with bars:
+                return run_pipeline(config, bars)
     torch.set_num_threads(1)
     out = Path(config.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -374,7 +448,9 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
         policy_kwargs={"net_arch": list(config.net_arch)},
         **tcl_kwargs,
     )
-    tcl.learn(config.tcl_steps, progress_bar=config.progress)
+    tcl.learn(
+        config.tcl_steps, callback=None if progress is None else ProgressCallback(progress, "TCL")
+    )
     timings["tcl"] = time.perf_counter() - start
     constraint = tcl.constraint
     constraint_path = constraint.save(out / "constraint.npz")
@@ -397,10 +473,11 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
         "transfer": {
             **base,
             "kind": "transfer",
+            "label": "SACLag transfer",
             "constraint": str(constraint_path),
             "cost_mode": config.cost_mode,
         },
-        "sac": {**base, "kind": "sac"},
+        "sac": {**base, "kind": "sac", "label": "SAC reference"},
     }
     logger.info(
         "SACLag transfer and SAC reference: %d steps each in %s %s (%s)",
@@ -413,25 +490,43 @@ def run_pipeline(config: PipelineConfig) -> dict[str, Any]:
     start = time.perf_counter()
     if config.workers > 1:
         context = multiprocessing.get_context("spawn")
-        with concurrent.futures.ProcessPoolExecutor(
-            max_workers=min(config.workers, len(jobs)), mp_context=context
-        ) as pool:
-            futures = {pool.submit(_train_and_evaluate, job): name for name, job in jobs.items()}
-            for future in concurrent.futures.as_completed(futures):
-                results[futures[future]] = future.result()
+        with contextlib.ExitStack() as stack:
+            # The workers' reports come back on a queue, handed to ``progress`` here
+            channel = None if progress is None else stack.enter_context(context.Manager()).Queue()
+            pool = stack.enter_context(
+                concurrent.futures.ProcessPoolExecutor(
+                    max_workers=min(config.workers, len(jobs)), mp_context=context
+                )
+            )
+            reporter = None if channel is None else QueueHook(channel)
+            futures = {
+                pool.submit(_train_and_evaluate, {**job, "progress": reporter}): name
+                for name, job in jobs.items()
+            }
+            pending = set(futures)
+            while pending:
+                finished, pending = concurrent.futures.wait(
+                    pending, timeout=0.2, return_when=concurrent.futures.FIRST_COMPLETED
+                )
+                if channel is not None and progress is not None:
+                    drain(channel, progress)
+                for future in finished:
+                    results[futures[future]] = future.result()
     else:
         for name, job in jobs.items():
-            results[name] = _train_and_evaluate(job)
+            results[name] = _train_and_evaluate({**job, "progress": progress})
     timings["transfer_and_sac"] = time.perf_counter() - start
 
     # 4. The demonstration expert, unchanged, and the constraint figure
     expert = demonstration_expert(config.env_id, gym.make(config.env_id, **env_kwargs))
-    expert_metrics = evaluate(
+    expert_metrics = _evaluate(
         expert,
         config.env_id,
-        env_kwargs=env_kwargs,
-        n_episodes=config.episodes,
+        env_kwargs,
+        episodes=config.episodes,
         seed=config.eval_seed,
+        hook=progress,
+        task="demonstration expert: evaluation",
     )
     from tcl_sb3.sac_lag import SACLag
 
