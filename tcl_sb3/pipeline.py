@@ -402,12 +402,13 @@ def run_pipeline(config: PipelineConfig, progress: ProgressHook | None = None) -
 
     Args:
         config: Budgets and choices.
-        progress: Receives the progress of every phase (tasks ``"TCL"``,
-            ``"SACLag transfer"``, ``"SAC reference"`` in env steps, and their
-            ``": evaluation"`` and the demonstration expert's in episodes), in this
-            process also where the trainings run in workers. ``None``: rich bars on a
-            terminal if ``config.progress`` (:class:`~tcl_sb3.common.progress.ProgressBars`),
-            else nothing.
+        progress: Receives the progress of every phase, in this process also where the
+            trainings run in workers: tasks ``"TCL"``, ``"SACLag transfer"`` and
+            ``"SAC reference"`` in env steps; ``"SACLag transfer: evaluation"``,
+            ``"SAC reference: evaluation"`` and ``"expert: evaluation"`` (the
+            demonstration expert) in episodes. ``None``: rich bars on a terminal if
+            ``config.progress`` (:class:`~tcl_sb3.common.progress.ProgressBars`), else
+            nothing.
 
     Returns:
         The results (also written to ``config.out / "metrics.json"``): per policy its
@@ -526,7 +527,7 @@ def run_pipeline(config: PipelineConfig, progress: ProgressHook | None = None) -
         episodes=config.episodes,
         seed=config.eval_seed,
         hook=progress,
-        task="demonstration expert: evaluation",
+        task="expert: evaluation",
     )
     from tcl_sb3.sac_lag import SACLag
 

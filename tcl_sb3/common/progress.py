@@ -136,15 +136,14 @@ class ProgressBars:
             from rich import progress as rp
 
             self._progress = rp.Progress(
-                rp.TextColumn("{task.description:<34}"),
-                rp.BarColumn(),
+                rp.TextColumn("{task.description}"),
+                rp.BarColumn(bar_width=None),
                 rp.TaskProgressColumn(),
-                rp.MofNCompleteColumn(),
-                rp.TextColumn("{task.fields[unit]}"),
+                rp.TextColumn("{task.completed}/{task.total} {task.fields[unit]}"),
                 rp.TimeElapsedColumn(),
-                rp.TextColumn("<"),
                 rp.TimeRemainingColumn(),
                 console=self.console,
+                expand=True,
             )
             self._progress.start()
         return self
