@@ -30,6 +30,7 @@ Conventions shared by all environments:
 from __future__ import annotations
 
 import abc
+import copy
 import math
 import numbers
 from collections.abc import Mapping
@@ -233,6 +234,12 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     #: Goal tolerance ``tol`` of the reward ``r_E`` and of ``goal_reached``.
     goal_tolerance: float = 0.01
 
+    #: Attributes holding the physics scene that a copy (``copy.deepcopy``, ``pickle``)
+    #: rebuilds by replaying the episode instead of copying them: pymunk pickles a space's
+    #: bodies, shapes and cached contacts, but a restored space does not continue bit for
+    #: bit (its contacts are solved in another order, and a body loses its arbiters).
+    _rebuilt_on_copy: ClassVar[tuple[str, ...]] = ()
+
     observation_space: gym.spaces.Box
     action_space: gym.spaces.Box
 
@@ -250,6 +257,9 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self._needs_reset = True
         self._window: Any = None
         self._clock: Any = None
+        # What a copy replays (see __setstate__): the generator as the last reset found it,
+        # the reset's options, and the actions stepped since.
+        self._episode: tuple[np.random.Generator, Any, list[NDArray[np.float64]]] | None = None
 
     # ------------------------------------------------------------------ batched functions
     @abc.abstractmethod
@@ -383,6 +393,8 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         """Start a new episode; every random draw comes from ``seed``."""
         super().reset(seed=seed)
         self._needs_reset = True  # until the new scene is built
+        if self._rebuilt_on_copy:
+            self._episode = (copy.deepcopy(self.np_random), copy.deepcopy(options), [])
         self._reset_scene(options)
         self._needs_reset = False
         self._goal_reached = False
@@ -401,6 +413,8 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         """Apply ``action`` for one control step (see the class docstring)."""
         self._check_reset("step")
         act = self._check_action(action)
+        if self._episode is not None:
+            self._episode[2].append(act)
         self._simulate(act)
         obs = self._observe()
         lost = self._is_lost()
@@ -453,6 +467,36 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
                 "actions must be finite."
             )
         return np.clip(act, self.action_space.low, self.action_space.high)
+
+    # ------------------------------------------------------------------ copies
+    def __getstate__(self) -> dict[str, Any]:
+        """The state for ``copy`` and ``pickle``, without the human-mode window.
+
+        Mid-episode, the attributes of :attr:`_rebuilt_on_copy` are left out too:
+        ``__setstate__`` rebuilds them by replaying the episode.
+        """
+        state = {**self.__dict__, "_window": None, "_clock": None}
+        if self._episode is not None:
+            state.update(dict.fromkeys(self._rebuilt_on_copy))
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Restore a copy; mid-episode, rebuild its scene by replaying the episode.
+
+        The replay draws the scene from the generator as the last reset found it and
+        simulates the same actions, so the copy continues as the original does, to the bit
+        (at the cost of one ``_simulate`` per step taken since the reset).
+        """
+        self.__dict__.update(state)
+        if self._episode is None or not self._rebuilt_on_copy:
+            return
+        rng = self._np_random
+        start, options, actions = self._episode
+        self._np_random = copy.deepcopy(start)
+        self._reset_scene(copy.deepcopy(options))
+        for act in actions:
+            self._simulate(act)
+        self._np_random = rng
 
     # ------------------------------------------------------------------ rendering
     def _ready_to_render(self) -> bool:

@@ -455,6 +455,7 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
     mirror_action_signs: ClassVar[tuple[float, ...] | None] = (-1, -1)
 
     #: The paper's test grid (Fig. eval): objects x start-goal conditions.
+    _rebuilt_on_copy: ClassVar[tuple[str, ...]] = ("_space", "_tray", "_object")
     test_scenarios: ClassVar[tuple[str, ...]] = (
         "demo", "bar-random", "T-demo", "T-random", "L-demo", "L-random",
     )  # fmt: skip

@@ -405,6 +405,7 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     * v0: initial version.
     """
 
+    _rebuilt_on_copy: ClassVar[tuple[str, ...]] = ("_space", "_body")
     test_scenarios: ClassVar[tuple[str, ...]] = ("sinusoidal",)
     correlation_scenario: ClassVar[str | None] = "sinusoidal"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {

@@ -245,6 +245,7 @@ class WipeEnv(ConstrainedEnv):
     #: (``constraint_obs_indices=None``).
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (4,)
 
+    _rebuilt_on_copy: ClassVar[tuple[str, ...]] = ("_space", "_body")
     test_scenarios: ClassVar[tuple[str, ...]] = ("sinusoidal",)
     correlation_scenario: ClassVar[str | None] = "sinusoidal"
     scripted_expert: ClassVar[str | None] = "tcl_gym.experts.wipe:WipeExpert"

@@ -638,7 +638,7 @@ class PandaEnv(ConstrainedEnv):
 
     def __getstate__(self) -> dict[str, Any]:
         """The state without the renderer, which holds an OpenGL context (made again lazily)."""
-        return {**self.__dict__, "_renderer": None}
+        return {**super().__getstate__(), "_renderer": None}
 
     def close(self) -> None:
         """Free the renderer and close the human-mode window, if any."""
