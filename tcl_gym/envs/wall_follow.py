@@ -402,7 +402,8 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version. ``copy.deepcopy`` and ``pickle`` copies replay the original
+      exactly (after ``reset(seed=)`` and mid-episode).
     """
 
     _rebuilt_on_copy: ClassVar[tuple[str, ...]] = ("_space", "_body")

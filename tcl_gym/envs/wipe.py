@@ -233,7 +233,8 @@ class WipeEnv(ConstrainedEnv):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version. ``copy.deepcopy`` and ``pickle`` copies replay the original
+      exactly (after ``reset(seed=)`` and mid-episode).
     """
 
     #: Observation indices of the task feature ``[x_rel]`` (``d = |x_rel|``).

@@ -202,7 +202,8 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version. ``copy.deepcopy`` and ``pickle`` copies replay the original
+      exactly (after ``reset(seed=)`` and mid-episode).
     """
 
     #: Observation indices of the task features ``[x_tray, x_goal]`` (the paper's two).

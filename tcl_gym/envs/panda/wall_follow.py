@@ -195,7 +195,8 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version. ``copy.deepcopy`` and ``pickle`` copies replay the original
+      exactly (after ``reset(seed=)`` and mid-episode).
     """
 
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
