@@ -115,3 +115,23 @@ def test_named_wall_families_pickle() -> None:
         a = family(np.random.default_rng(0))
         b = clone(np.random.default_rng(0))
         assert np.array_equal(a.points, b.points) and a.name == b.name, name
+
+
+@pytest.mark.parametrize("env_id", ENV_IDS_PANDA)
+def test_panda_copy_after_render(env_id: str) -> None:
+    """A rendering Panda env copies (its renderer is not copied) and the copy renders."""
+    env = gym.make(env_id, render_mode="rgb_array")
+    env.reset(seed=0)
+    try:
+        env.render()
+    except RuntimeError as exc:
+        if "OpenGL" not in str(exc):
+            raise
+        pytest.skip(f"no OpenGL backend here: {exc}")
+    for how, copier in COPIERS.items():
+        clone = copier(env)
+        assert_same(rollout(env, 2, seed=8), rollout(clone, 2, seed=8))
+        frame, frame_c = env.render(), clone.render()
+        assert isinstance(frame, np.ndarray) and np.array_equal(frame, frame_c), how
+        clone.close()
+    env.close()
