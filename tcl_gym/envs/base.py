@@ -257,9 +257,11 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self._needs_reset = True
         self._window: Any = None
         self._clock: Any = None
-        # What a copy replays (see __setstate__): the generator as the last reset found it,
-        # the reset's options, and the actions stepped since.
-        self._episode: tuple[np.random.Generator, Any, list[NDArray[np.float64]]] | None = None
+        # What a copy replays (see __setstate__): the bit generator's type and state as the
+        # last reset found them, the reset's options, and the actions stepped since.
+        self._episode: (
+            tuple[type[np.random.BitGenerator], Mapping[str, Any], Any, list[FloatArray]] | None
+        ) = None
 
     # ------------------------------------------------------------------ batched functions
     @abc.abstractmethod
@@ -394,7 +396,8 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         super().reset(seed=seed)
         self._needs_reset = True  # until the new scene is built
         if self._rebuilt_on_copy:
-            self._episode = (copy.deepcopy(self.np_random), copy.deepcopy(options), [])
+            bits = self.np_random.bit_generator
+            self._episode = (type(bits), bits.state, copy.deepcopy(options), [])
         self._reset_scene(options)
         self._needs_reset = False
         self._goal_reached = False
@@ -414,7 +417,7 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         self._check_reset("step")
         act = self._check_action(action)
         if self._episode is not None:
-            self._episode[2].append(act)
+            self._episode[3].append(act)
         self._simulate(act)
         obs = self._observe()
         lost = self._is_lost()
@@ -491,8 +494,10 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
         if self._episode is None or not self._rebuilt_on_copy:
             return
         rng = self._np_random
-        start, options, actions = self._episode
-        self._np_random = copy.deepcopy(start)
+        bits_type, bits_state, options, actions = self._episode
+        bits = bits_type()
+        bits.state = bits_state
+        self._np_random = np.random.Generator(bits)
         self._reset_scene(copy.deepcopy(options))
         for act in actions:
             self._simulate(act)
