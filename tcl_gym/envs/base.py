@@ -237,7 +237,8 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     #: Attributes holding the physics scene that a copy (``copy.deepcopy``, ``pickle``)
     #: rebuilds by replaying the episode instead of copying them: pymunk pickles a space's
     #: bodies, shapes and cached contacts, but a restored space does not continue bit for
-    #: bit (its contacts are solved in another order, and a body loses its arbiters).
+    #: bit (its bodies list no arbiters; observations of pymunk 7.4 copies differed by up to
+    #: 2.6e-4 in the first step, tests/test_env_copies.py).
     _rebuilt_on_copy: ClassVar[tuple[str, ...]] = ()
 
     observation_space: gym.spaces.Box
