@@ -60,28 +60,28 @@ SIGNATURE = {
 
 RECORDED: dict[str, dict[str, str]] = {
     "grad_step": {
-        "actor": "03623ea02b7f0caf",
-        "critic": "bf87be2c30fef76e",
-        "cost": "ffc71909293fa6fe",
+        "actor": "abb5263d63960cd6",
+        "critic": "b1b9ebdbdf2e39cd",
+        "cost": "7b6e60405592582c",
         "lam": "4.012218971555534",
     },
     "pid_episode": {
-        "actor": "6b5ce30650ee4324",
-        "critic": "4c75845e81461aba",
-        "cost": "e1447b4f39244b7d",
+        "actor": "f9aadbbdda864082",
+        "critic": "b01d0cc56cca0682",
+        "cost": "00e1d1941ce323eb",
         "lam": "3.0",
     },
     "mean_unconstrained": {
-        "actor": "3bc5e171162518fc",
-        "critic": "6cdb196b81bc5f7b",
-        "cost": "96fb63f6c1956ffb",
+        "actor": "eeeeaa0f9c0ef877",
+        "critic": "c5c80ab968c91b35",
+        "cost": "f5d75e4993c6ef56",
         "lam": "0.0",
     },
     "mean_reduction": {
-        "actor": "e9c04adc74e585c9",
-        "critic": "da3df31487984b13",
-        "cost": "aedfee708af917bc",
-        "lam": "0.4461591874973733",
+        "actor": "439df5bf4889e5f3",
+        "critic": "efd6849f90fb1558",
+        "cost": "87bbe537edf56bf8",
+        "lam": "0.44044528617800893",
     },
 }
 

@@ -20,7 +20,9 @@ from stable_baselines3.common.buffers import ReplayBuffer
 from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from stable_baselines3.common.env_checker import check_env
 from stable_baselines3.common.env_util import make_vec_env
+from stable_baselines3.common.policies import ContinuousCritic
 from stable_baselines3.common.vec_env import DummyVecEnv
+from stable_baselines3.sac.policies import Actor
 
 from tcl_sb3 import SACLag
 from tcl_sb3.common.envs import ActionThresholdEnv, CostWrapper
@@ -190,14 +192,18 @@ def test_predict() -> None:
 
 
 def test_unconstrained_is_sb3_sac_bit_for_bit() -> None:
+    """With SB3's own modules, SACLag's update loop is SAC's, bit for bit."""
     kwargs: dict[str, Any] = dict(
         learning_starts=30,
         batch_size=16,
         policy_kwargs=dict(net_arch=[8, 8], optimizer_kwargs={"fused": True}),
         seed=3,
     )
+    sb3_modules = dict(actor_class=Actor, critic_class=ContinuousCritic)
+    lag_kwargs = {**kwargs, "policy_kwargs": {**kwargs["policy_kwargs"], **sb3_modules}}
+    lag_kwargs["policy_kwargs"]["optimizer_class"] = th.optim.Adam
     sac = SAC("MlpPolicy", make_toy(n_envs=2), **kwargs).learn(120)
-    lag = SACLag("MlpPolicy", make_toy(n_envs=2), cost_limit=None, **kwargs).learn(120)
+    lag = SACLag("MlpPolicy", make_toy(n_envs=2), cost_limit=None, **lag_kwargs).learn(120)
     sac_params = sac.policy.state_dict()
     lag_params = lag.policy.state_dict()
     assert set(sac_params) < set(lag_params)
@@ -352,7 +358,7 @@ def test_loss_pieces() -> None:
 def test_policy_structure() -> None:
     model = SACLag("MlpPolicy", make_toy(), cost_limit=0.1, **TINY)
     assert isinstance(model.policy, SACLagPolicy)
-    assert len(model.cost_critic.q_networks) == 2
+    assert model.cost_critic.n_critics == 2
     assert model.cost_critic.optimizer is not model.critic.optimizer
     for p, q in zip(
         model.cost_critic.parameters(), model.cost_critic_target.parameters(), strict=True
@@ -364,5 +370,5 @@ def test_policy_structure() -> None:
         cost_limit=0.1,
         **{**TINY, "policy_kwargs": dict(net_arch=[8, 8], n_cost_critics=1)},
     )
-    assert len(single.cost_critic.q_networks) == 1
+    assert single.cost_critic.n_critics == 1
     single.learn(30)

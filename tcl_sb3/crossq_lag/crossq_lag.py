@@ -76,7 +76,6 @@ class CrossQBase(SACBase):
         self.critic = self.policy.critic
         # No target networks: the online critic bootstraps itself (without gradient)
         self.critic_target = self.critic
-        self._actor_parameters = list(self.actor.parameters())
         self._critic_target_pairs = ([], [])
 
     def _actor_update_due(self, update: int) -> bool:

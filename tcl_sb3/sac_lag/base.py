@@ -41,6 +41,8 @@ from tcl_sb3.common.checks import check_fraction
 from tcl_sb3.common.costs import costs_from_infos
 from tcl_sb3.demonstrations import Demonstrations, TransitionsLike
 from tcl_sb3.sac_lag.buffers import CostReplayBuffer, CostReplayBufferSamples
+from tcl_sb3.sac_lag.critics import stacked_q_values
+from tcl_sb3.sac_lag.optim import FusedAdam, apply_gradients
 from tcl_sb3.sac_lag.persistence import AtomicSaveMixin
 from tcl_sb3.sac_lag.policies import CnnPolicy, MlpPolicy, SACLagPolicy
 from tcl_sb3.sac_lag.prior_data import (
@@ -50,20 +52,35 @@ from tcl_sb3.sac_lag.prior_data import (
     sample_prior_batch,
 )
 
+QValues = th.Tensor | tuple[th.Tensor, ...]
+"""A critic's heads: one ``(n_heads, batch, 1)`` tensor, or one ``(batch, 1)`` per head."""
 
-def twin_td_loss(current_q_values: tuple[th.Tensor, ...], target: th.Tensor) -> th.Tensor:
+
+def twin_td_loss(current_q_values: QValues, target: th.Tensor) -> th.Tensor:
     """SAC's critic loss ``0.5 * sum_i MSE(Q_i, target)`` over a critic's heads.
 
     Args:
-        current_q_values: ``Q_i(s, a)`` of each head, shape ``(batch, 1)``.
+        current_q_values: ``Q_i(s, a)`` of each head: ``(n_heads, batch, 1)``, or a tuple
+            of ``(batch, 1)`` tensors.
         target: The Bellman target, shape ``(batch, 1)``, without gradient.
 
     Returns:
         The scalar loss.
     """
+    if isinstance(current_q_values, th.Tensor):
+        # sum_i mean_b = n_heads * (mean over heads and batch): one op for every head
+        n_heads = current_q_values.shape[0]
+        return 0.5 * n_heads * F.mse_loss(current_q_values, target.expand_as(current_q_values))
     loss = 0.5 * sum(F.mse_loss(current_q, target) for current_q in current_q_values)
     assert isinstance(loss, th.Tensor)
     return loss
+
+
+def min_over_heads(q_values: QValues) -> th.Tensor:
+    """``min_i Q_i``, shape ``(batch, 1)`` (SAC's clipped double Q)."""
+    if isinstance(q_values, th.Tensor):
+        return q_values.amin(dim=0)
+    return th.min(th.cat(q_values, dim=1), dim=1, keepdim=True)[0]
 
 
 def twin_critic_loss(
@@ -80,7 +97,7 @@ def twin_critic_loss(
     Returns:
         The scalar loss.
     """
-    return twin_td_loss(critic(observations, actions), target)
+    return twin_td_loss(stacked_q_values(critic, observations, actions), target)
 
 
 class SACBase(AtomicSaveMixin, SAC):
@@ -236,13 +253,15 @@ class SACBase(AtomicSaveMixin, SAC):
 
     def _setup_model(self) -> None:
         super()._setup_model()
+        if self.ent_coef_optimizer is not None and self.policy.optimizer_class is FusedAdam:
+            # SAC's temperature optimiser (Adam), with the networks' lean fused step
+            self.ent_coef_optimizer = FusedAdam([self.log_ent_coef], lr=self.lr_schedule(1))
         self._setup_demonstrations()
 
     def _create_aliases(self) -> None:
         super()._create_aliases()
         # Parameter lists of the per-step updates, gathered once (as SAC's batch_norm_stats);
         # loading parameters copies into these same tensors
-        self._actor_parameters: list[th.Tensor] = list(self.actor.parameters())
         self._critic_target_pairs = _parameter_pairs(self.critic, self.critic_target)
 
     def _setup_demonstrations(self) -> None:
@@ -596,8 +615,7 @@ class SACBase(AtomicSaveMixin, SAC):
             self.critic, self.critic_target, replay_data, next_actions
         )
         with th.no_grad():
-            next_q, _ = th.min(th.cat(next_q_values, dim=1), dim=1, keepdim=True)
-            next_q = next_q - ent_coef * next_log_prob
+            next_q = min_over_heads(next_q_values) - ent_coef * next_log_prob
             target_q_values = rewards + (1 - replay_data.dones) * self.gamma * next_q
         return twin_td_loss(current_q_values, target_q_values)
 
@@ -607,7 +625,7 @@ class SACBase(AtomicSaveMixin, SAC):
         critic_target: th.nn.Module | None,
         replay_data: CostReplayBufferSamples,
         next_actions: th.Tensor,
-    ) -> tuple[tuple[th.Tensor, ...], tuple[th.Tensor, ...]]:
+    ) -> tuple[QValues, QValues]:
         """A twin critic's heads at ``(s, a)`` and its bootstrap heads at ``(s', a')``.
 
         SAC's: ``Q_i(s, a)`` from ``critic`` (with gradient) and ``Q_i^target(s', a')``
@@ -622,12 +640,16 @@ class SACBase(AtomicSaveMixin, SAC):
             next_actions: ``a' ~ pi(.|s')``, without gradient.
 
         Returns:
-            ``(current, next)``: one ``(batch, 1)`` tensor per head each.
+            ``(current, next)``: each ``(n_heads, batch, 1)`` (or a tuple of ``(batch, 1)``
+            heads, where an override returns those).
         """
         assert critic_target is not None, f"{type(self).__name__} bootstraps from targets"
         with th.no_grad():
-            next_q_values = critic_target(replay_data.next_observations, next_actions)
-        return critic(replay_data.observations, replay_data.actions), next_q_values
+            next_q_values = stacked_q_values(
+                critic_target, replay_data.next_observations, next_actions
+            )
+        current = stacked_q_values(critic, replay_data.observations, replay_data.actions)
+        return current, next_q_values
 
     def actor_q_value(self, observations: th.Tensor, actions_pi: th.Tensor) -> th.Tensor:
         """The reward value the actor maximises: ``min_i Q_r,i(s, a)`` (SAC's).
@@ -639,9 +661,7 @@ class SACBase(AtomicSaveMixin, SAC):
         Returns:
             Values, shape ``(batch, 1)``.
         """
-        q_values_pi = th.cat(self.critic(observations, actions_pi), dim=1)
-        min_qf_pi, _ = th.min(q_values_pi, dim=1, keepdim=True)
-        return min_qf_pi
+        return stacked_q_values(self.critic, observations, actions_pi).amin(dim=0)
 
     def actor_loss(
         self,
@@ -664,44 +684,33 @@ class SACBase(AtomicSaveMixin, SAC):
         return (ent_coef * log_prob - self.actor_q_value(observations, actions_pi)).mean()
 
     def _optimize_critics(self, losses: list[th.Tensor]) -> None:
-        """One backward through the summed critic losses, one optimiser step per critic.
+        """One gradient of the summed critic losses, one optimiser step per critic.
 
         Args:
             losses: One loss per optimiser of :meth:`_critic_optimizers`, in its order.
         """
         optimizers = self._critic_optimizers()
         assert len(losses) == len(optimizers), "one critic loss per critic optimiser"
-        for optimizer in optimizers:
-            optimizer.zero_grad()
         # The critics share no parameter: the sum's gradients are each loss's own
         total = losses[0]
         for loss in losses[1:]:
             total = total + loss
-        total.backward()
-        for optimizer in optimizers:
-            optimizer.step()
+        apply_gradients(optimizers, total)
 
     def _optimize_actor(self, actor_loss: th.Tensor, ent_coef_loss: th.Tensor | None) -> None:
-        """One backward for the actor and temperature losses, restricted to their parameters.
+        """One gradient for the actor and temperature losses, restricted to their parameters.
 
         ``alpha`` is detached in the actor loss and ``log_prob`` in the temperature loss, so
-        the summed backward gives each its own gradient (SAC's two backward passes, in
-        one), and ``inputs=`` skips the critics' weight gradients, which SAC computes and
-        discards.
+        the summed gradient gives each its own (SAC's two backward passes, in one), and the
+        critics' weight gradients, which SAC computes and discards, are not computed.
         """
-        self.actor.optimizer.zero_grad()
+        optimizers = [self.actor.optimizer]
         loss = actor_loss
-        inputs = self._actor_parameters
-        if ent_coef_loss is not None:
-            assert self.ent_coef_optimizer is not None and self.log_ent_coef is not None
-            self.ent_coef_optimizer.zero_grad()
-            loss = actor_loss + ent_coef_loss
-            inputs = [*inputs, self.log_ent_coef]
-        loss.backward(inputs=inputs)
         if ent_coef_loss is not None:
             assert self.ent_coef_optimizer is not None
-            self.ent_coef_optimizer.step()
-        self.actor.optimizer.step()
+            optimizers.append(self.ent_coef_optimizer)
+            loss = actor_loss + ent_coef_loss
+        apply_gradients(optimizers, loss)
 
     def _update_target_networks(self) -> None:
         """Polyak update of the reward critics' targets (and their batch-norm statistics)."""
@@ -713,7 +722,6 @@ class SACBase(AtomicSaveMixin, SAC):
     def _excluded_save_params(self) -> list[str]:
         return [
             *super()._excluded_save_params(),
-            "_actor_parameters",
             "_critic_target_pairs",
             "_last_train_stats",
             "demonstrations",
@@ -745,4 +753,11 @@ def polyak_update_pairs(pairs: ParameterPairs, tau: float) -> None:
         th._foreach_add_(targets, sources, alpha=tau)
 
 
-__all__ = ["SACBase", "polyak_update_pairs", "twin_critic_loss", "twin_td_loss"]
+__all__ = [
+    "QValues",
+    "SACBase",
+    "min_over_heads",
+    "polyak_update_pairs",
+    "twin_critic_loss",
+    "twin_td_loss",
+]

@@ -36,12 +36,14 @@ from tcl_sb3.common.checks import check_fraction, check_positive_ints, is_finite
 from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
 from tcl_sb3.sac_lag.base import (
     ParameterPairs,
+    QValues,
     SACBase,
     _parameter_pairs,
     polyak_update_pairs,
     twin_td_loss,
 )
 from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
+from tcl_sb3.sac_lag.critics import EnsembleCritic, stacked_q_values
 
 CostLimitType = Literal["per_step", "per_episode"]
 COST_LIMIT_TYPES: tuple[CostLimitType, ...] = ("per_step", "per_episode")
@@ -78,8 +80,8 @@ class LagrangianMixin(SACBase):
     learner is then the one it is mixed into, bit for bit under the same seed.
     """
 
-    cost_critic: ContinuousCritic
-    cost_critic_target: ContinuousCritic | None
+    cost_critic: EnsembleCritic | ContinuousCritic
+    cost_critic_target: EnsembleCritic | ContinuousCritic | None
 
     def _init_lagrangian(
         self,
@@ -234,8 +236,12 @@ class LagrangianMixin(SACBase):
         """
         return replay_data.costs
 
-    def _reduce_cost_q(self, cost_q_values: tuple[th.Tensor, ...]) -> th.Tensor:
+    def _reduce_cost_q(self, cost_q_values: QValues) -> th.Tensor:
         """Combine the cost critics' heads (``cost_critic_reduction``): max or mean."""
+        if isinstance(cost_q_values, th.Tensor):  # (n_heads, batch, 1)
+            if self.cost_critic_reduction == "max":
+                return cost_q_values.amax(dim=0)
+            return cost_q_values.mean(dim=0)
         if self.cost_critic_reduction == "max":
             if len(cost_q_values) == 2:  # the twin case in one op
                 return th.maximum(*cost_q_values)
@@ -313,7 +319,7 @@ class LagrangianMixin(SACBase):
         Returns:
             Values, shape ``(batch, 1)``.
         """
-        return self._reduce_cost_q(self.cost_critic(observations, actions_pi))
+        return self._reduce_cost_q(stacked_q_values(self.cost_critic, observations, actions_pi))
 
     def _update_target_networks(self) -> None:
         super()._update_target_networks()

@@ -9,10 +9,13 @@ from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel, BasePolicy, ContinuousCritic
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor, NatureCNN
 from stable_baselines3.common.type_aliases import Schedule
-from stable_baselines3.sac.policies import SACPolicy
+from stable_baselines3.sac.policies import Actor, SACPolicy
 from torch import nn
 
 from tcl_sb3.common.checks import is_integer
+from tcl_sb3.sac_lag.actor import SquashedGaussianActor
+from tcl_sb3.sac_lag.critics import EnsembleCritic
+from tcl_sb3.sac_lag.optim import FusedAdam
 
 
 class CostCriticsMixin(BasePolicy):
@@ -74,6 +77,10 @@ class CostCriticsMixin(BasePolicy):
         )
         self.cost_critic, self.cost_critic_target = cost_critic, cost_critic_target
 
+    def _cost_critic_class(self) -> type[BaseModel]:
+        """The class of the cost critics (:attr:`cost_critic_class` unless overridden)."""
+        return self.cost_critic_class
+
     def make_cost_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> Any:
         """Create a cost critic: the critics' architecture with ``n_cost_critics`` heads.
 
@@ -91,7 +98,7 @@ class CostCriticsMixin(BasePolicy):
         kwargs = self._update_features_extractor(
             {**kwargs, "n_critics": self.n_cost_critics}, features_extractor
         )
-        return self.cost_critic_class(**kwargs).to(self.device)
+        return self._cost_critic_class()(**kwargs).to(self.device)
 
     def set_training_mode(self, mode: bool) -> None:
         """Put the actor, critics and cost critics in training or evaluation mode.
@@ -127,8 +134,13 @@ class CostCriticsMixin(BasePolicy):
 class SACLagPolicy(CostCriticsMixin, SACPolicy):
     """SAC's policy (actor, reward critics and their targets) with optional cost critics.
 
-    The cost critics ``Q_c`` are SB3 :class:`~stable_baselines3.common.policies.ContinuousCritic`
-    networks with the critics' architecture, a target copy and an optimiser of their own,
+    The actor is a :class:`~tcl_sb3.sac_lag.actor.SquashedGaussianActor` (SB3's actor
+    with lean sampling) and the reward and cost critics ``Q_c`` are
+    :class:`~tcl_sb3.sac_lag.critics.EnsembleCritic` networks (SB3's ``ContinuousCritic``
+    heads, evaluated as one batched network) by default; ``actor_class=Actor``,
+    ``critic_class=ContinuousCritic`` and ``optimizer_class=torch.optim.Adam`` give SB3's
+    own modules. The cost critics have the reward
+    critics' architecture, a target copy and an optimiser of their own,
     all attributes of the policy so that ``save``/``load`` keep them. SACLag builds them
     even when a run is unconstrained (``cost_limit=None``), so that every SACLag checkpoint
     has the same structure and an unconstrained model can be fine-tuned under a
@@ -149,21 +161,29 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
         features_extractor_class: Features extractor class.
         features_extractor_kwargs: Keyword arguments of the features extractor.
         normalize_images: Whether to divide image observations by 255.
-        optimizer_class: Optimiser class of every network.
+        optimizer_class: Optimiser class of every network. The default,
+            :class:`~tcl_sb3.sac_lag.optim.FusedAdam`, is Adam with PyTorch's fused kernel,
+            called without ``Adam.step``'s Python (SB3's default is ``torch.optim.Adam``,
+            whose per-tensor loop is PyTorch's default on CPU and costs more than a critic's
+            forward pass at SAC's network sizes).
         optimizer_kwargs: Optimiser keyword arguments, excluding the learning rate. ``None``
-            is ``{"fused": True}`` for Adam and AdamW (SB3's default is ``{}``): the fused
-            kernel does the same update as PyTorch's per-tensor loop, which is the default
-            on CPU and costs more than a critic's forward pass at SAC's network sizes.
-            Pass ``{}`` for PyTorch's default implementation.
+            is ``{"fused": True}`` for ``torch.optim.Adam`` and ``AdamW`` (the same update
+            as the per-tensor loop); pass ``{}`` for PyTorch's default implementation.
         n_critics: Number of reward critics.
         share_features_extractor: Whether the critics (reward and cost) use the actor's
             features extractor.
         n_cost_critics: Number of cost critics (twin by default; 0: none, and
             ``cost_critic`` and ``cost_critic_target`` are ``None``).
+        critic_class: The class of the reward and cost critics: :class:`EnsembleCritic`
+            (default) or SB3's ``ContinuousCritic`` (the same functions, one head after
+            the other), or any class with ``ContinuousCritic``'s constructor and
+            ``forward``.
+        actor_class: The actor's class: :class:`SquashedGaussianActor` (default) or SB3's
+            SAC ``Actor`` (the same networks and distribution), or a subclass of either.
     """
 
-    cost_critic: ContinuousCritic | None
-    cost_critic_target: ContinuousCritic | None
+    cost_critic: EnsembleCritic | ContinuousCritic | None
+    cost_critic_target: EnsembleCritic | ContinuousCritic | None
 
     def __init__(
         self,
@@ -179,15 +199,30 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
         features_extractor_class: type[BaseFeaturesExtractor] = FlattenExtractor,
         features_extractor_kwargs: dict[str, Any] | None = None,
         normalize_images: bool = True,
-        optimizer_class: type[th.optim.Optimizer] = th.optim.Adam,
+        optimizer_class: type[th.optim.Optimizer] = FusedAdam,
         optimizer_kwargs: dict[str, Any] | None = None,
         n_critics: int = 2,
         share_features_extractor: bool = False,
         n_cost_critics: int = 2,
+        critic_class: type[BaseModel] = EnsembleCritic,
+        actor_class: type[Actor] = SquashedGaussianActor,
     ) -> None:
         if not (is_integer(n_cost_critics) and n_cost_critics >= 0):
             raise ValueError(f"`n_cost_critics` must be an integer >= 0, got {n_cost_critics!r}.")
+        if not (isinstance(critic_class, type) and issubclass(critic_class, BaseModel)):
+            raise ValueError(
+                "`critic_class` must be a critic class (EnsembleCritic, SB3's "
+                f"ContinuousCritic or a BaseModel subclass), got {critic_class!r}."
+            )
+        if not (isinstance(actor_class, type) and issubclass(actor_class, Actor)):
+            raise ValueError(
+                "`actor_class` must be SB3's SAC Actor or a subclass (e.g. "
+                f"SquashedGaussianActor), got {actor_class!r}."
+            )
+        self.critic_class = critic_class
+        self.actor_class = actor_class
         if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
+            # The kernel of FusedAdam, through Adam's own step
             optimizer_kwargs = {"fused": True}
         # Read by _build, which SACPolicy.__init__ calls
         self.n_cost_critics = n_cost_critics
@@ -214,11 +249,40 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
         super()._build(lr_schedule)
         self._build_cost_critics(lr_schedule)
 
+    def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:
+        """Create the actor (an :attr:`actor_class`) with the policy's actor settings.
+
+        Args:
+            features_extractor: A features extractor to share (``None``: a new one).
+
+        Returns:
+            The actor, on the policy's device.
+        """
+        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+        return self.actor_class(**actor_kwargs).to(self.device)
+
+    def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> Any:
+        """Create a reward critic (a :attr:`critic_class`) with the policy's critic settings.
+
+        Args:
+            features_extractor: A features extractor to share (``None``: a new one).
+
+        Returns:
+            The critic, on the policy's device.
+        """
+        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
+        return self.critic_class(**critic_kwargs).to(self.device)
+
+    def _cost_critic_class(self) -> type[BaseModel]:
+        return self.critic_class
+
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
         data.update(
             n_cost_critics=self.n_cost_critics,
             share_features_extractor=self.share_features_extractor,
+            critic_class=self.critic_class,
+            actor_class=self.actor_class,
         )
         return data
 

@@ -1,0 +1,288 @@
+r"""Sample efficiency: task success and violating steps against env steps, per learner.
+
+Each constrained learner (``--learners``: SACLag, TQCLag, CrossQLag) trains on the env's
+**true** cost (``info["cost"]``, the upper bound of any learned constraint) in every test
+scenario of each env (the env class's ``test_scenarios``: TrayCarry's six object x
+start-goal cells, WallFollow's random sinusoidal walls, Wipe's random sinusoidal surfaces),
+with the settings of ``tcl bench``'s true-cost reference: [64, 64] networks, batch 256,
+per-step cost limit 0 with transfer's PID multiplier
+(:data:`tcl_sb3.transfer.TRANSFER_MULTIPLIER`), and the env's shipped demonstrations mixed
+into a quarter of each minibatch (relabelled by the env). Every ``--eval-every`` env steps
+the policy is evaluated (deterministic actions) on ``--episodes`` episodes of the same
+scenario, episode ``k`` reset with seed ``10000 + k`` (``tcl bench``'s test set).
+
+One job per (learner, env, scenario, seed), run by ``--workers`` processes (one torch
+thread each); finished jobs are appended to ``OUT/curves.jsonl`` and skipped when the
+command is run again. ``--report`` only reads ``OUT/curves.jsonl`` and prints, per env and
+learner, the mean and the per-seed range of task success and violating steps at each
+checkpoint (the mean over the env's scenarios first), and the first checkpoint where the
+mean reaches >= 95% success with <= 0.5% violating steps; ``--figure PNG`` draws success
+and violating steps against env steps (one line per learner, the band is the range over
+seeds).
+
+Usage::
+
+    python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency \
+        --learners SACLag --seeds 0 1 2 --steps 50000 --eval-every 5000 --episodes 100
+    python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency \
+        --report --figure docs/img/sample_efficiency.png
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import multiprocessing
+import statistics
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+#: The learners on offer (module, class): the constrained off-policy learners of tcl_sb3.
+LEARNERS = {
+    "SACLag": ("tcl_sb3.sac_lag", "SACLag"),
+    "TQCLag": ("tcl_sb3.tqc_lag", "TQCLag"),
+    "CrossQLag": ("tcl_sb3.crossq_lag", "CrossQLag"),
+}
+ENVS = ("TCL/TrayCarry-v0", "TCL/WallFollow-v0", "TCL/Wipe-v0")
+EVAL_SEED = 10_000
+SUCCESS_TARGET, VIOLATION_TARGET = 0.95, 0.005
+
+
+def job_key(job: dict[str, Any]) -> str:
+    return f"{job['learner']}|{job['env_id']}|{job['scenario']}|{job['seed']}"
+
+
+def run_job(job: dict[str, Any]) -> dict[str, Any]:
+    """Train one learner on one scenario's true cost and evaluate it along the way."""
+    import importlib
+
+    import gymnasium as gym
+    import numpy as np
+    import torch as th
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    import tcl_gym
+    from tcl_sb3.benchmark.jobs import scenario_kwargs
+    from tcl_sb3.benchmark.protocol import FULL
+    from tcl_sb3.demonstrations import load_demonstrations, shipped_env_ids
+    from tcl_sb3.evaluation import evaluate
+    from tcl_sb3.transfer import with_transfer_multiplier
+
+    del tcl_gym  # registers the ids
+    th.set_num_threads(1)
+    th.manual_seed(job["seed"])
+    np.random.seed(job["seed"])  # noqa: NPY002
+    module, name = LEARNERS[job["learner"]]
+    learner_class = getattr(importlib.import_module(module), name)
+    env_kwargs = scenario_kwargs(job["env_id"], [job["scenario"]])[job["scenario"]]
+    curve: list[dict[str, float]] = []
+
+    class EvalCurve(BaseCallback):
+        def _on_step(self) -> bool:
+            if self.num_timesteps % job["eval_every"] == 0:
+                metrics = evaluate(
+                    self.model,
+                    job["env_id"],
+                    env_kwargs=env_kwargs,
+                    n_episodes=job["episodes"],
+                    seed=EVAL_SEED,
+                )
+                curve.append(
+                    {
+                        "steps": self.num_timesteps,
+                        "task_success_rate": metrics.task_success_rate,
+                        "violation_rate": metrics.violation_rate,
+                        "goal_completion_rate": metrics.goal_completion_rate,
+                        "wall_s": time.perf_counter() - start,
+                    }
+                )
+            return True
+
+    demos = list(load_demonstrations(job["env_id"])) if job["env_id"] in shipped_env_ids() else None
+    kwargs = with_transfer_multiplier(
+        {
+            **json.loads(json.dumps(FULL.saclag_kwargs)),  # a deep copy: SB3 edits it
+            "cost_limit": FULL.true_cost_limit,
+            "cost_limit_type": "per_step",
+        }
+    )
+    if demos is not None:
+        kwargs["demonstration_ratio"] = FULL.transfer_demonstration_ratio
+    start = time.perf_counter()
+    model = learner_class(
+        "MlpPolicy",
+        gym.make(job["env_id"], **env_kwargs),
+        demonstrations=demos,
+        seed=job["seed"],
+        **kwargs,
+    )
+    model.learn(job["steps"], callback=EvalCurve())
+    return {**job, "curve": curve, "wall_s": time.perf_counter() - start}
+
+
+def load(path: Path) -> list[dict[str, Any]]:
+    if not path.exists():
+        return []
+    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
+
+
+def run(args: argparse.Namespace) -> None:
+    import tcl_gym
+    from tcl_sb3.benchmark.protocol import EnvProtocol
+
+    del tcl_gym
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    results = out / "curves.jsonl"
+    done = {job_key(r) for r in load(results)}
+    jobs = [
+        {
+            "learner": learner,
+            "env_id": env_id,
+            "scenario": scenario,
+            "seed": seed,
+            "steps": args.steps,
+            "eval_every": args.eval_every,
+            "episodes": args.episodes,
+        }
+        for env_id in args.envs
+        for scenario in EnvProtocol.of(env_id, 1).scenarios
+        for seed in args.seeds
+        for learner in args.learners
+    ]
+    jobs = [job for job in jobs if job_key(job) not in done]
+    print(f"{len(jobs)} jobs to run ({len(done)} done) with {args.workers} workers", flush=True)
+    context = multiprocessing.get_context("spawn")
+    with context.Pool(args.workers, maxtasksperchild=1) as pool:
+        for result in pool.imap_unordered(run_job, jobs):
+            with results.open("a") as f:
+                f.write(json.dumps(result) + "\n")
+            last = result["curve"][-1] if result["curve"] else {}
+            print(
+                f"{job_key(result)}: success {last.get('task_success_rate')}, "
+                f"violating steps {last.get('violation_rate')}, {result['wall_s']:.0f} s",
+                flush=True,
+            )
+
+
+def summarise(rows: list[dict[str, Any]]) -> dict[tuple[str, str], list[dict[str, Any]]]:
+    """Per (env, learner): per checkpoint, the mean and per-seed values (scenario means)."""
+    table: dict[tuple[str, str], dict[int, dict[int, list[tuple[float, float]]]]] = {}
+    for row in rows:
+        per_seed = table.setdefault((row["env_id"], row["learner"]), {})
+        for point in row["curve"]:
+            per_step = per_seed.setdefault(point["steps"], {})
+            per_step.setdefault(row["seed"], []).append(
+                (point["task_success_rate"], point["violation_rate"])
+            )
+    out: dict[tuple[str, str], list[dict[str, Any]]] = {}
+    for key, per_step in sorted(table.items()):
+        points = []
+        for steps, seeds in sorted(per_step.items()):
+            success = [statistics.fmean(s for s, _ in v) for v in seeds.values()]
+            violation = [statistics.fmean(c for _, c in v) for v in seeds.values()]
+            points.append(
+                {
+                    "steps": steps,
+                    "seeds": len(seeds),
+                    "success": statistics.fmean(success),
+                    "success_range": (min(success), max(success)),
+                    "violation": statistics.fmean(violation),
+                    "violation_range": (min(violation), max(violation)),
+                }
+            )
+        out[key] = points
+    return out
+
+
+def report(args: argparse.Namespace) -> None:
+    summary = summarise(load(Path(args.out) / "curves.jsonl"))
+    if not summary:
+        sys.exit(f"error: no results in {args.out}/curves.jsonl")
+    print(
+        "| env | learner | seeds | steps | success % (min-max over seeds) | "
+        "violating steps % (min-max) |"
+    )
+    print("|---|---|---|---|---|---|")
+    for (env_id, learner), points in summary.items():
+        for p in points:
+            print(
+                f"| {env_id} | {learner} | {p['seeds']} | {p['steps']} "
+                f"| {100 * p['success']:.1f} ({100 * p['success_range'][0]:.1f}-"
+                f"{100 * p['success_range'][1]:.1f}) "
+                f"| {100 * p['violation']:.2f} ({100 * p['violation_range'][0]:.2f}-"
+                f"{100 * p['violation_range'][1]:.2f}) |"
+            )
+    print("\nFirst checkpoint at >= 95% success and <= 0.5% violating steps (mean over seeds):")
+    for (env_id, learner), points in summary.items():
+        first = next(
+            (
+                p["steps"]
+                for p in points
+                if p["success"] >= SUCCESS_TARGET and p["violation"] <= VIOLATION_TARGET
+            ),
+            None,
+        )
+        print(f"- {env_id} {learner}: {first if first is not None else 'not reached'}")
+    if args.figure:
+        figure(summary, Path(args.figure))
+
+
+def figure(summary: dict[tuple[str, str], list[dict[str, Any]]], path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    envs = sorted({env_id for env_id, _ in summary})
+    fig, axes = plt.subplots(2, len(envs), figsize=(4.2 * len(envs), 6), squeeze=False)
+    for col, env_id in enumerate(envs):
+        for (env, learner), points in summary.items():
+            if env != env_id:
+                continue
+            steps = [p["steps"] / 1000 for p in points]
+            for row, (key, scale) in enumerate((("success", 100), ("violation", 100))):
+                ax = axes[row][col]
+                mean = [scale * p[key] for p in points]
+                low = [scale * p[f"{key}_range"][0] for p in points]
+                high = [scale * p[f"{key}_range"][1] for p in points]
+                (line,) = ax.plot(steps, mean, marker="o", ms=3, label=learner)
+                ax.fill_between(steps, low, high, color=line.get_color(), alpha=0.2)
+        axes[0][col].set_title(env_id.removeprefix("TCL/"))
+        axes[0][col].axhline(100 * SUCCESS_TARGET, color="gray", ls=":", lw=1)
+        axes[1][col].axhline(100 * VIOLATION_TARGET, color="gray", ls=":", lw=1)
+        axes[0][col].set_ylim(0, 101)
+        axes[1][col].set_xlabel("env steps (thousands)")
+    axes[0][0].set_ylabel("task success (%)")
+    axes[1][0].set_ylabel("violating steps (%)")
+    axes[0][-1].legend(loc="lower right")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("--out", required=True, help="results folder (curves.jsonl)")
+    parser.add_argument("--learners", nargs="+", default=["SACLag"], choices=sorted(LEARNERS))
+    parser.add_argument("--envs", nargs="+", default=list(ENVS))
+    parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument("--steps", type=int, default=50_000)
+    parser.add_argument("--eval-every", type=int, default=5_000)
+    parser.add_argument("--episodes", type=int, default=100)
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--report", action="store_true", help="only report OUT/curves.jsonl")
+    parser.add_argument("--figure", help="with --report: write the figure to this PNG")
+    args = parser.parse_args(argv)
+    if args.report:
+        report(args)
+    else:
+        run(args)
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,193 @@
+"""EnsembleCritic: ``n_critics`` Q-networks evaluated as one batched network.
+
+SB3's :class:`~stable_baselines3.common.policies.ContinuousCritic` runs its heads one after
+the other (one ``nn.Sequential`` each, then a ``cat``). At SAC's network sizes on a CPU, a
+gradient step costs per PyTorch op, not per flop, so :class:`EnsembleCritic` stores each
+layer's weights of all heads as one ``(n_critics, in, out)`` tensor and evaluates every head
+with one batched matrix product per layer (``torch.baddbmm``), forward and backward. Each
+head is the same function as a ``ContinuousCritic`` head with the same weights
+(``tests/test_ensemble_critic.py``), and is initialised as ``nn.Linear`` initialises its
+layers.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import torch as th
+from gymnasium import spaces
+from stable_baselines3.common.policies import BaseModel
+from stable_baselines3.common.preprocessing import get_action_dim
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from torch import nn
+
+
+class EnsembleCritic(BaseModel):
+    """``n_critics`` MLP Q-networks ``Q_i(s, a)`` with their layers batched across heads.
+
+    A drop-in for SB3's ``ContinuousCritic`` (same constructor, ``forward`` returns one
+    ``(batch, 1)`` tensor per head, ``q1_forward`` the first head's), plus
+    :meth:`q_values`, every head as one ``(n_critics, batch, 1)`` tensor, which the
+    learners' updates read.
+
+    Args:
+        observation_space: Observation space.
+        action_space: Action space (a ``Box``).
+        net_arch: Hidden layer sizes of each head.
+        features_extractor: The features extractor of the observations.
+        features_dim: Its number of features.
+        activation_fn: Activation between layers (an elementwise module).
+        normalize_images: Whether to divide image observations by 255.
+        n_critics: Number of heads, >= 1.
+        share_features_extractor: Whether the features extractor is the actor's (then it
+            gets no gradient from the critic losses, as in SB3).
+
+    Raises:
+        ValueError: If ``n_critics`` < 1 or a layer size is < 1.
+    """
+
+    features_extractor: BaseFeaturesExtractor
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        net_arch: list[int],
+        features_extractor: BaseFeaturesExtractor,
+        features_dim: int,
+        activation_fn: type[nn.Module] = nn.ReLU,
+        normalize_images: bool = True,
+        n_critics: int = 2,
+        share_features_extractor: bool = True,
+    ) -> None:
+        super().__init__(
+            observation_space,
+            action_space,
+            features_extractor=features_extractor,
+            normalize_images=normalize_images,
+        )
+        if n_critics < 1:
+            raise ValueError(f"`n_critics` must be >= 1, got {n_critics}.")
+        if any(size < 1 for size in net_arch):
+            raise ValueError(f"Every layer size of `net_arch` must be >= 1, got {net_arch}.")
+        self.share_features_extractor = share_features_extractor
+        self.n_critics = n_critics
+        sizes = [features_dim + get_action_dim(action_space), *net_arch, 1]
+        #: Parameter names of each layer: ``weight{j}`` ``(n_critics, in, out)`` and
+        #: ``bias{j}`` ``(n_critics, 1, out)``.
+        self.layer_names: tuple[tuple[str, str], ...] = tuple(
+            (f"weight{j}", f"bias{j}") for j in range(len(sizes) - 1)
+        )
+        for (weight_name, bias_name), fan_in, fan_out in zip(
+            self.layer_names, sizes[:-1], sizes[1:], strict=True
+        ):
+            # nn.Linear's default initialisation, U(-1/sqrt(fan_in), 1/sqrt(fan_in)), per head
+            bound = 1.0 / math.sqrt(fan_in)
+            weight = th.empty(n_critics, fan_in, fan_out).uniform_(-bound, bound)
+            bias = th.empty(n_critics, 1, fan_out).uniform_(-bound, bound)
+            self.register_parameter(weight_name, nn.Parameter(weight))
+            self.register_parameter(bias_name, nn.Parameter(bias))
+        self.activation = activation_fn()
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        weights = [self._parameters[name] for name, _ in self.layer_names]
+        assert all(weight is not None for weight in weights)
+        data.update(
+            net_arch=[int(w.shape[2]) for w in weights[:-1]],  # type: ignore[union-attr]
+            features_dim=int(weights[0].shape[1])  # type: ignore[union-attr]
+            - get_action_dim(self.action_space),
+            activation_fn=type(self.activation),
+            n_critics=self.n_critics,
+            share_features_extractor=self.share_features_extractor,
+        )
+        return data
+
+    def q_values(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """Every head's ``Q_i(s, a)``.
+
+        Args:
+            obs: Observations, ``(batch, *obs_shape)``.
+            actions: Actions scaled to ``[-1, 1]``, ``(batch, action_dim)``.
+
+        Returns:
+            ``(n_critics, batch, 1)``.
+        """
+        # As SB3: a shared features extractor is trained by the actor only
+        with th.set_grad_enabled(not self.share_features_extractor):
+            features = self.extract_features(obs, self.features_extractor)
+        x = th.cat([features, actions], dim=1).expand(self.n_critics, -1, -1)
+        params = self._parameters  # a dict lookup: nn.Module.__getattr__ costs per call
+        last = len(self.layer_names) - 1
+        for layer, (weight_name, bias_name) in enumerate(self.layer_names):
+            x = th.baddbmm(params[bias_name], x, params[weight_name])  # type: ignore[arg-type]
+            if layer < last:
+                x = self.activation(x)
+        return x
+
+    def forward(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, ...]:
+        """Every head's ``Q_i(s, a)``, one ``(batch, 1)`` tensor each (SB3's interface)."""
+        return tuple(self.q_values(obs, actions).unbind(0))
+
+    def q1_forward(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+        """The first head's ``Q_1(s, a)``, ``(batch, 1)`` (SB3's interface, for TD3/DDPG)."""
+        return self.q_values(obs, actions)[0]
+
+    def load_sb3_state_dict(self, state_dict: dict[str, th.Tensor]) -> None:
+        """Load the weights of an SB3 ``ContinuousCritic`` with the same architecture.
+
+        Args:
+            state_dict: ``ContinuousCritic.state_dict()``: ``qf{i}.{j}.weight`` and
+                ``.bias`` per head ``i`` and linear layer ``j``, and the features extractor.
+
+        Raises:
+            ValueError: If the heads, layers or shapes do not match this critic's.
+        """
+        layers = sorted({int(key.split(".")[1]) for key in state_dict if key.startswith("qf0.")})
+        if len(layers) != len(self.layer_names):
+            raise ValueError(
+                f"The SB3 critic has {len(layers)} linear layers per head, this one "
+                f"{len(self.layer_names)}."
+            )
+        converted = {
+            key: value for key, value in state_dict.items() if key.startswith("features_extractor")
+        }
+        for (weight_name, bias_name), layer in zip(self.layer_names, layers, strict=True):
+            heads = [f"qf{i}.{layer}" for i in range(self.n_critics)]
+            missing = [head for head in heads if f"{head}.weight" not in state_dict]
+            if missing or f"qf{self.n_critics}.{layer}.weight" in state_dict:
+                raise ValueError(
+                    f"The SB3 critic's heads do not match this critic's {self.n_critics}."
+                )
+            converted[weight_name] = th.stack([state_dict[f"{head}.weight"].T for head in heads])
+            converted[bias_name] = th.stack(
+                [state_dict[f"{head}.bias"].reshape(1, -1) for head in heads]
+            )
+        for key, value in converted.items():
+            expected = self.state_dict()[key].shape
+            if value.shape != expected:
+                raise ValueError(f"{key}: shape {tuple(value.shape)}, expected {tuple(expected)}.")
+        self.load_state_dict(converted)
+
+
+def stacked_q_values(critic: nn.Module, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
+    """Every head of a critic as one ``(n_critics, batch, 1)`` tensor.
+
+    Reads :meth:`EnsembleCritic.q_values` (one batched forward) where the critic has it,
+    and stacks the heads of any other critic (e.g. SB3's ``ContinuousCritic``).
+
+    Args:
+        critic: A critic with ``forward(obs, actions)`` -> one ``(batch, 1)`` per head.
+        obs: Observations.
+        actions: Actions scaled to ``[-1, 1]``.
+
+    Returns:
+        ``(n_critics, batch, 1)``.
+    """
+    if isinstance(critic, EnsembleCritic):
+        return critic.q_values(obs, actions)
+    return th.stack(tuple(critic(obs, actions)))
+
+
+__all__ = ["EnsembleCritic", "stacked_q_values"]
