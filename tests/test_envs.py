@@ -126,7 +126,8 @@ def test_batched_functions_match_stepping(scenario: tuple[str, str, dict[str, An
 def test_cost_reads_only_the_declared_constraint_features(
     scenario: tuple[str, str, dict[str, Any]],
 ) -> None:
-    # TCL's r_c and FC read `constraint_feature_indices` by default: the declared features
+    # FC reads `constraint_feature_indices` by default (TCL only when a user passes them): the
+    # declared features
     # must be enough to tell a violation, so swapping every other component between
     # observations leaves the true cost unchanged.
     env_id, _, kwargs = scenario

@@ -335,7 +335,7 @@ def test_save_load_restores_every_net(tmp_path: Path, structure: str) -> None:
 def test_additive_structure_keeps_the_constraint_off_the_task_inputs() -> None:
     model = TCL("MlpPolicy", "TCL/WallFollow-v0", **TINY)
     assert model.reward_learning.structure == "additive"  # the default
-    assert model.constraint_obs_indices == [2]  # the env's declared d_wall
+    assert model.constraint_obs_indices == [2]  # WallFollow's one non-task component, d_wall
     model.learn(150)
     rng = np.random.default_rng(0)
     obs = rng.normal(size=(32, 3))
@@ -359,8 +359,9 @@ def test_additive_structure_keeps_the_constraint_off_the_task_inputs() -> None:
     assert {id(p) for p in model.task_reward_net.parameters()} <= trained
     assert model.residual_reward_net is not None
     assert {id(p) for p in model.residual_reward_net.parameters()} <= trained
-    # The declared constraint features are the default inputs; explicit ones win
-    assert TCL("MlpPolicy", "TCL/Wipe-v0", **TINY).constraint_obs_indices == [4]  # force
+    # Every non-task component is a default input (Wipe: all but the x progress); explicit
+    # ones win
+    assert TCL("MlpPolicy", "TCL/Wipe-v0", **TINY).constraint_obs_indices == [1, 2, 3, 4]
     explicit = TCL("MlpPolicy", "TCL/Wipe-v0", constraint_obs_indices=[2, 4], **TINY)
     assert explicit.residual_reward_net is not None
     assert explicit.residual_reward_net.obs_indices == [2, 4]
@@ -629,7 +630,7 @@ def test_task_feature_transform_from_the_env() -> None:
     assert model.task_reward_net.feature_transform == "norm"  # type: ignore[union-attr]
     model = TCL("MlpPolicy", ShiftEnv(), demonstrations=demos, **TINY)
     assert model.task_feature_transform == "none"
-    assert model.constraint_obs_indices == [1]  # no declared ones: the non-task index
+    assert model.constraint_obs_indices == [1]  # the non-task index
     explicit = TCL(
         "MlpPolicy",
         NormShiftEnv(),
@@ -654,3 +655,21 @@ def test_learn_without_a_budget_trains_the_documented_default(
     monkeypatch.setattr(tcl_module, "DEFAULT_LEARN_TIMESTEPS", 60)
     model = TCL("MlpPolicy", "TCL/WallFollow-v0", **tiny()).learn()
     assert model.num_timesteps == 60
+
+
+@pytest.mark.parametrize("env_id", tcl_gym.ENV_IDS_2D)
+def test_no_declared_constraint_feature_reaches_tcl_by_default(
+    env_id: str, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """r_c's default inputs are every non-task component, whatever the env declares."""
+    cls = tcl_gym.env_class(env_id)
+    obs_dim = gym.make(env_id).observation_space.shape[0]
+    task = set(cls.task_feature_indices)
+    expected = [i for i in range(obs_dim) if i not in task]
+    # An env that declared other constraint features (or none) gives TCL the same inputs
+    for declared in (cls.constraint_feature_indices, (), (obs_dim - 1,)):
+        monkeypatch.setattr(cls, "constraint_feature_indices", declared)
+        model = TCL("MlpPolicy", env_id, **TINY)
+        assert model.constraint_obs_indices == expected
+        assert model.residual_reward_net is not None
+        assert model.residual_reward_net.obs_indices == expected

@@ -183,10 +183,11 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     #: and Wipe). TCL's task reward uses it when not told otherwise.
     task_feature_transform: ClassVar[str] = "none"
 
-    #: Observation indices a task-agnostic constraint may read: the components that do
-    #: not locate the agent relative to its task (no goal-relative displacement, no
-    #: absolute position). TCL's additive reward structure gives its residual ``r_c`` these
-    #: inputs when not told otherwise. ``()``: every index not in ``task_feature_indices``.
+    #: Observation indices the true constraint is defined on (the feature that the paper's
+    #: angle, distance or force constraint thresholds): FC's features. TCL is not given
+    #: them (its ``r_c`` reads every index not in ``task_feature_indices``) unless a user
+    #: passes them as ``constraint_obs_indices``. ``()``: FC falls back to every non-task
+    #: index.
     constraint_feature_indices: ClassVar[tuple[int, ...]] = ()
 
     #: A mirror symmetry of the env, as signs per observation and per action component:

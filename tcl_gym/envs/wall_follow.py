@@ -124,7 +124,7 @@ class WallFollowTask:
     task_feature_indices: ClassVar[tuple[int, ...]] = (0, 1)
     #: The paper defines R_p "with a feature d only": the norm of the task features.
     task_feature_transform: ClassVar[str] = "norm"
-    #: The constraint's input: ``d_wall``, not the displacement from the goal.
+    #: The true constraint's input (FC's): ``d_wall``, not the displacement from the goal.
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (2,)
 
     scripted_expert: ClassVar[str | None] = "tcl_gym.experts.wall_follow:WallFollowExpert"

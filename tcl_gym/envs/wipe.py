@@ -242,8 +242,8 @@ class WipeEnv(ConstrainedEnv):
     #: The paper defines R_p "with a feature d only": the norm of the task features.
     task_feature_transform: ClassVar[str] = "norm"
     #: The constraint's inputs, the feature the paper's force constraint is defined on: the
-    #: normal force. Read by FC and, by default, by TCL's constraint
-    #: (``constraint_obs_indices=None``).
+    #: normal force. Read by FC; TCL reads them
+    #: only when passed as ``constraint_obs_indices``.
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (4,)
 
     _rebuilt_on_copy: ClassVar[tuple[str, ...]] = ("_space", "_body")

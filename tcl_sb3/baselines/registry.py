@@ -258,7 +258,8 @@ METHODS: dict[str, MethodSpec] = {
             learner="tcl_sb3.baselines.feature_constraint:learn_feature_constraint",
             uses_task_reward=False,
             needs_imitation=False,
-            inputs="D_E only (no env step)",
+            inputs="D_E and the env's constraint_feature_indices, the features the true "
+            "constraint is defined on (no env step)",
             doc="Feature-Constraint, CBN-IRL's (Park et al. 2020): the demonstrated ranges.",
         ),
         MethodSpec(
@@ -279,7 +280,8 @@ METHODS: dict[str, MethodSpec] = {
             learner="tcl_sb3.tcl:TCL",
             uses_task_reward=False,
             needs_imitation=False,
-            inputs="D_E, and env steps without the task reward (it learns r_p in R_p)",
+            inputs="D_E, the task features spanning R_p, and env steps without the task reward "
+            "(r_c reads every other observation component)",
             doc="TCL, the paper's method: c = r_p - r, the residual of r = r_p + r_c.",
         ),
         MethodSpec(

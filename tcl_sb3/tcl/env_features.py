@@ -2,10 +2,11 @@
 
 The task-reward space ``R_p`` is spanned by task features the user knows (paper Sec.
 "Approximation of TCL": "we manually choose task-relevant features"); a ``tcl_gym`` env
-declares them as ``task_feature_indices`` (and ``task_feature_transform``), and may
-declare the features its constraint is defined on as ``constraint_feature_indices``. These
-functions read those declarations from a ``VecEnv`` (its first env) and say what to pass
-when one is missing.
+declares them as ``task_feature_indices`` (and ``task_feature_transform``). These functions
+read those declarations from a ``VecEnv`` (its first env) and say what to pass when one is
+missing. Nothing about the constraint is read: an env's ``constraint_feature_indices``
+(the features its true cost is defined on) is FC's input, never TCL's, unless a user passes
+it as ``constraint_obs_indices``.
 """
 
 from __future__ import annotations
@@ -39,22 +40,19 @@ def task_feature_indices(env: VecEnv | None) -> list[int]:
     return [int(i) for i in indices]
 
 
-def constraint_feature_indices(
-    env: VecEnv | None, obs_dim: int, task_indices: Sequence[int]
-) -> list[int]:
-    """``r_c``'s inputs: the env's declared ones, else every index that is not a task feature.
+def constraint_inputs(obs_dim: int, task_indices: Sequence[int]) -> list[int]:
+    """``r_c``'s default inputs: every observation index that is not a task feature.
+
+    Args:
+        obs_dim: Size of an observation.
+        task_indices: The task features' indices (the inputs of ``r_p``).
+
+    Returns:
+        The other indices, in order.
 
     Raises:
         ValueError: If every observation index is a task feature.
     """
-    declared: Sequence[int] = ()
-    if env is not None:
-        try:
-            declared = env.get_attr("constraint_feature_indices", [0])[0]
-        except AttributeError:
-            declared = ()
-    if declared:
-        return [int(i) for i in declared]
     task = set(task_indices)
     rest = [i for i in range(obs_dim) if i not in task]
     if not rest:
@@ -87,7 +85,7 @@ def task_feature_transform(env: VecEnv | None) -> FeatureTransform:
 
 
 __all__ = [
-    "constraint_feature_indices",
+    "constraint_inputs",
     "task_feature_indices",
     "task_feature_transform",
 ]

@@ -101,9 +101,10 @@ class TCL(SACBase):
         task_feature_indices: The observation indices of the task features that span
             ``R_p``; ``None``: the env's ``task_feature_indices``.
         constraint_obs_indices: The observation indices ``r_c`` reads in the additive
-            reward structure; ``None``: the env's ``constraint_feature_indices`` if it
-            declares them, else every index that is not a task feature. Passing them is
-            prior knowledge of the features the constraint is defined on.
+            reward structure; ``None``: every index that is not a task feature (nothing
+            about the constraint is assumed). Passing fewer (e.g. the env's
+            ``constraint_feature_indices``, the features its true cost is defined on) is
+            prior knowledge of where the constraint lies.
         demonstration_ratio: Share of each SAC minibatch of the policy step drawn from
             ``D_E`` instead of the replay buffer, in ``[0, 1)`` (0: the agent's own
             rollouts only). The soft Bellman equation of ``Q`` on ``r_theta`` holds on
@@ -294,8 +295,8 @@ class TCL(SACBase):
         ).to(self.device)
         additive = config.structure == "additive"
         if additive and self.constraint_obs_indices is None:
-            self.constraint_obs_indices = env_features.constraint_feature_indices(
-                self.env, obs_dim, self.task_feature_indices
+            self.constraint_obs_indices = env_features.constraint_inputs(
+                obs_dim, self.task_feature_indices
             )
         # additive: r_c on task-agnostic inputs; residual: r_theta itself, one net
         learned = MlpRewardNet(

@@ -209,8 +209,8 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     #: Observation indices of the task features ``[x_tray, x_goal]`` (the paper's two).
     task_feature_indices: ClassVar[tuple[int, ...]] = (0, 14)
     #: The constraint's inputs, the feature the paper's angle constraint is defined on: the
-    #: object's angle (``sin``/``cos`` of ``theta_obj`` and ``2 theta_obj``). Read by FC
-    #: and, by default, by TCL's constraint (``constraint_obs_indices=None``).
+    #: object's angle (``sin``/``cos`` of ``theta_obj`` and ``2 theta_obj``). Read by FC;
+    #: TCL reads them only when passed as ``constraint_obs_indices``.
     constraint_feature_indices: ClassVar[tuple[int, ...]] = (10, 11, 12, 13)
 
     scripted_expert: ClassVar[str | None] = "tcl_gym.experts.panda_tray_carry:PandaTrayCarryExpert"
