@@ -17,6 +17,7 @@ nav:
       - Wipe: environments/wipe.md
       - PandaTrayCarry: environments/panda_tray_carry.md
       - PandaWallFollow: environments/panda_wall_follow.md
+      - Your own scenarios: environments/custom_scenarios.md
       - Scripted experts: environments/experts.md
       - Throughput: environments/throughput.md
   - Algorithms:
