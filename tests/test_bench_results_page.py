@@ -15,7 +15,15 @@ from tcl_sb3.benchmark.store import PACK_FILE
 
 ROOT = Path(__file__).resolve().parents[1]
 RESULTS = ROOT / "benchmarks" / "results"
-TOOLS = ("speed", "sample_efficiency", "experts", "figures", "train_experts", "results_page")
+TOOLS = (
+    "speed",
+    "sample_efficiency",
+    "custom_scenarios",
+    "experts",
+    "figures",
+    "train_experts",
+    "results_page",
+)
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
