@@ -21,8 +21,9 @@ without targets, an actor update every 3 critic updates). Speed is env steps per
 ``learn()`` from the first training step on (the ``learning_starts`` warm-up is not timed).
 The constrained learners run with ``cost_limit=0`` and ``lambda = 1`` from the start, so
 their cost term is on at every step (the worst case). ``--optimizer defaults`` compares each
-as shipped (SB3's SAC: PyTorch's per-tensor Adam loop on CPU; the constrained learners:
-fused Adam); ``loop`` and ``fused`` give all the same Adam.
+as shipped (SB3's SAC: PyTorch's per-tensor Adam loop on CPU; SACLag: its lean modules,
+``FusedAdam`` included; TQCLag, CrossQLag: fused Adam); ``loop`` and ``fused`` give all
+the same ``torch.optim.Adam``.
 
 ``envs``: each 2D env on its demonstration scenario, uniform random actions, reset every
 100 steps: steps/s of the bare env (``env.unwrapped.step``) and through ``gym.make``'s
@@ -105,7 +106,8 @@ def print_table(header: Sequence[str], rows: Sequence[Sequence[str]]) -> None:
 
 # ---------------------------------------------------------------------- learners
 #: --optimizer: the optimiser keyword arguments of (SAC, SACLag); None is the algorithm's own
-#: default (SB3: PyTorch's per-tensor Adam loop on CPU; SACLag: fused Adam).
+#: default (SB3: PyTorch's per-tensor Adam loop on CPU; SACLag: FusedAdam, fused Adam's
+#: kernel without ``Adam.step``'s Python).
 OPTIMIZERS: dict[str, tuple[dict[str, Any] | None, dict[str, Any] | None]] = {
     "defaults": (None, None),
     "loop": ({}, {}),
@@ -131,6 +133,7 @@ def make_learner_env(env_id: str) -> gym.Env[Any, Any]:
 
 def learner_speed(algo: str, args: argparse.Namespace, seed: int) -> float:
     """Env steps/s of one training run of ``algo`` (one of :data:`LEARNERS`)."""
+    import torch as th
     from sb3_contrib import TQC, CrossQ
     from stable_baselines3 import SAC
     from stable_baselines3.common.base_class import BaseAlgorithm
@@ -158,6 +161,8 @@ def learner_speed(algo: str, args: argparse.Namespace, seed: int) -> float:
     policy_kwargs: dict[str, Any] = {"net_arch": args.net_arch}
     if optimizer_kwargs is not None:
         policy_kwargs["optimizer_kwargs"] = optimizer_kwargs
+        # The same torch.optim.Adam for every learner (SACLag's default is FusedAdam)
+        policy_kwargs["optimizer_class"] = th.optim.Adam
     common: dict[str, Any] = dict(
         learning_starts=args.learning_starts,
         batch_size=args.batch_size,
