@@ -1,17 +1,18 @@
 """Every number, integer and integer-sequence argument of every algorithm, given a value of
 the wrong kind, raises a ``ValueError`` that names it (not a ``TypeError`` deep inside).
 
-The arguments are read off the constructors' signatures, so a new argument is covered
-without editing this file; SB3's own arguments (``learning_rate``, ``buffer_size``, ...)
-are left to SB3.
+The arguments are read off the constructors' signatures (and the ``TypedDict`` of a
+``**kwargs: Unpack[...]``), so a new argument is covered without editing this file; SB3's
+own arguments (``learning_rate``, ``buffer_size``, ...) are left to SB3.
 """
 
 from __future__ import annotations
 
 import inspect
 import re
+import sys
 from collections.abc import Callable
-from typing import Any
+from typing import Any, ForwardRef
 
 import gymnasium as gym
 import numpy as np
@@ -78,18 +79,31 @@ def _kind(annotation: str) -> str | None:
     return None
 
 
+def _keyword_annotations(function: Callable[..., Any]) -> dict[str, str]:
+    """Each argument's annotation, those of a ``**kwargs: Unpack[SomeTypedDict]`` included."""
+    annotations = {}
+    for name, parameter in inspect.signature(function).parameters.items():
+        annotation = str(parameter.annotation)
+        unpacked = re.fullmatch(r"Unpack\[(\w+)\]", annotation)
+        if parameter.kind is inspect.Parameter.VAR_KEYWORD and unpacked:
+            typed_dict = vars(sys.modules[function.__module__])[unpacked.group(1)]
+            for key, value in typed_dict.__annotations__.items():
+                annotations[key] = value.__forward_arg__ if isinstance(value, ForwardRef) else value
+        else:
+            annotations[name] = annotation
+    return annotations
+
+
 def _cases() -> list[tuple[str, str, Any]]:
     cases = []
     for label, (cls, _) in CONSTRUCTORS.items():
-        for name, parameter in inspect.signature(cls.__init__).parameters.items():
-            kind = _kind(str(parameter.annotation))
+        for name, annotation in _keyword_annotations(cls.__init__).items():
+            kind = _kind(annotation)
             sb3_argument = name in SB3_ARGUMENTS and "." not in label  # configs have none
             if sb3_argument or name.startswith("_") or kind is None:
                 continue
             # None is the documented "off" of an optional integer
-            bad_values = [
-                v for v in WRONG_KIND[kind] if not (v is None and "None" in parameter.annotation)
-            ]
+            bad_values = [v for v in WRONG_KIND[kind] if not (v is None and "None" in annotation)]
             cases += [(label, name, bad) for bad in bad_values]
     return cases
 

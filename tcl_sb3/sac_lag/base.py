@@ -105,23 +105,61 @@ class SACBase(AtomicSaveMixin, SAC):
 
     Not used on its own: :class:`~tcl_sb3.sac_lag.SACLag` adds the Lagrangian layer
     (:class:`~tcl_sb3.sac_lag.lagrangian.LagrangianMixin`), :class:`~tcl_sb3.tcl.TCL` the
-    reward learning. The arguments are SB3's SAC's (same meaning and defaults) plus:
+    reward learning. The arguments are SB3's SAC's (same meaning and defaults) plus
+    ``demonstrations`` and ``demonstration_ratio``; the learners on this class take them
+    as ``**kwargs`` (typed by :mod:`tcl_sb3.sac_lag.arguments`) and are documented here.
 
     Args:
-        policy: ``"MlpPolicy"``, ``"CnnPolicy"`` or a :class:`SACLagPolicy` subclass.
+        policy: The policy model: ``"MlpPolicy"``, ``"CnnPolicy"`` (image observations) or a
+            :class:`SACLagPolicy` subclass. Dict observations (SB3's ``"MultiInputPolicy"``)
+            are not supported: flatten them.
         env: The environment (a Gymnasium env, its id, or a ``VecEnv``), non-Dict
             observations.
         demonstrations: Optional prior transitions (a directory in imitation's format,
-            imitation ``Trajectory`` objects or ``Transitions``) mixed into every minibatch,
-            labelled by :meth:`label_demonstrations`. ``None``: the agent's own rollouts.
+            imitation ``Trajectory`` objects or ``Transitions``) mixed into every minibatch
+            (RLPD's symmetric sampling, Ball et al. 2023). Their rewards and costs are
+            *recomputed* by :meth:`label_demonstrations` with the env's batched
+            ``transition_reward_and_cost`` (every ``tcl_gym`` env and
+            :class:`~tcl_sb3.transfer.RewardDecompositionWrapper` have it), so they follow
+            the task and constraint being trained, not those they were recorded with. They
+            show the critics reward-rich states that exploration under a 0/1 cost rarely
+            reaches (measured on WallFollow: see ``docs/algorithms/sac_lag.md``).
+            ``None``: the agent's own rollouts only.
         demonstration_ratio: Share of each minibatch drawn from ``demonstrations``, in
             ``[0, 1)`` (ignored without them).
-        replay_buffer_class: A :class:`CostReplayBuffer` subclass (``None``: that class).
+        learning_rate: Adam learning rate of the actor, critics, cost critics and
+            temperature (a constant or a schedule of the remaining progress).
+        buffer_size: Size of the replay buffer.
+        learning_starts: Number of transitions collected before learning starts.
+        batch_size: Minibatch size of each gradient step.
+        tau: Soft (Polyak) update coefficient of the target networks.
+        gamma: Discount factor of the reward.
+        train_freq: Update the model every ``train_freq`` steps, or a tuple like
+            ``(5, "step")`` / ``(2, "episode")``.
+        gradient_steps: Gradient steps after each rollout (-1: as many as env steps).
+        action_noise: Optional action noise added for exploration.
+        replay_buffer_class: Replay buffer class, a :class:`CostReplayBuffer` subclass
+            (``None``: :class:`CostReplayBuffer`).
         replay_buffer_kwargs: Keyword arguments of the replay buffer; ``require_cost``
             defaults to ``False`` (a step without ``info["cost"]`` stores NaN).
+        optimize_memory_usage: SB3's memory-efficient replay buffer variant.
+        ent_coef: Entropy coefficient ``alpha``, or ``"auto"`` / ``"auto_<init>"`` to learn it.
+        target_update_interval: Gradient steps between target network updates.
+        target_entropy: Target entropy of the learned ``alpha`` (``"auto"``: ``-dim(A)``).
+        use_sde: Use generalised State-Dependent Exploration.
+        sde_sample_freq: Sample a new gSDE noise matrix every n steps (-1: per rollout).
+        use_sde_at_warmup: Use gSDE instead of uniform sampling during warm-up.
         stats_window_size: Episodes averaged by the rollout logs (``ep_rew_mean``,
             ``ep_cost_mean``, success rate).
-        policy_kwargs: Keyword arguments of the policy (see :class:`SACLagPolicy`).
+        tensorboard_log: Tensorboard log directory (``None``: no tensorboard).
+        policy_kwargs: Keyword arguments of the policy (e.g. ``net_arch``,
+            ``n_cost_critics``; its ``optimizer_kwargs`` default to fused Adam, see
+            :class:`SACLagPolicy`).
+        verbose: 0 silent, 1 info, 2 debug.
+        seed: Seed of the random generators.
+        device: PyTorch device (``"auto"``: GPU if available).
+        _init_setup_model: Whether to build the networks at construction (here never: the
+            subclass builds them after its own attributes).
 
     Raises:
         ValueError: On a ``demonstration_ratio`` outside ``[0, 1)``, a Dict observation

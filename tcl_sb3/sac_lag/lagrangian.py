@@ -27,10 +27,11 @@ the same layer by the same mixing.
 from __future__ import annotations
 
 from collections import deque
-from typing import Literal
+from typing import Any, ClassVar, Literal, TypedDict, TypeVar
 
 import torch as th
 from stable_baselines3.common.policies import ContinuousCritic
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 
 from tcl_sb3.common.checks import check_fraction, check_positive_ints, is_finite_number
 from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
@@ -49,6 +50,7 @@ CostLimitType = Literal["per_step", "per_episode"]
 COST_LIMIT_TYPES: tuple[CostLimitType, ...] = ("per_step", "per_episode")
 CostCriticReduction = Literal["max", "mean"]
 COST_CRITIC_REDUCTIONS: tuple[CostCriticReduction, ...] = ("max", "mean")
+SelfLagrangianMixin = TypeVar("SelfLagrangianMixin", bound="LagrangianMixin")
 
 
 def check_cost_limit(cost_limit: float | None) -> float | None:
@@ -70,44 +72,181 @@ def check_cost_limit(cost_limit: float | None) -> float | None:
     return float(cost_limit)
 
 
+class LagrangianKwargs(TypedDict, total=False):
+    """The constraint's arguments of a Lagrangian learner (documented on LagrangianMixin)."""
+
+    cost_limit: float | None
+    cost_limit_type: CostLimitType
+    lagrange_update: LagrangeUpdate
+    lagrange_lr: float
+    initial_lagrange_multiplier: float
+    lambda_max: float | None
+    pid_kp: float
+    pid_ki: float
+    pid_kd: float
+    cost_gamma: float | None
+    cost_critic_reduction: CostCriticReduction
+    cost_window_steps: int
+    cost_window_episodes: int
+
+
 class LagrangianMixin(SACBase):
     """The constrained parts of a :class:`~tcl_sb3.sac_lag.base.SACBase` learner.
 
-    Mixed in before the learner's class; its constructor calls the learner's, then
-    :meth:`_init_lagrangian` with the constraint's arguments (documented on
-    :class:`~tcl_sb3.sac_lag.SACLag`), then ``_setup_model``. The policy must have cost
-    critics (``n_cost_critics >= 1``). ``cost_limit=None`` switches every piece off: the
-    learner is then the one it is mixed into, bit for bit under the same seed.
+    Mixed in before the learner's class; its constructor takes the constraint's arguments
+    (below), passes the others to the learner's constructor, then sets the constraint's
+    attributes and builds the networks. The policy must have
+    cost critics (``n_cost_critics >= 1``). ``cost_limit=None`` switches every piece off:
+    the learner is then the one it is mixed into, bit for bit under the same seed.
+
+    Args:
+        policy: The policy model (see the learner's).
+        env: The environment (a Gymnasium env, its id, or a ``VecEnv``). Its ``step`` must put
+            the per-step cost in ``info["cost"]`` (not needed with ``cost_limit=None``).
+        cost_limit: The threshold ``xi`` of the constraint, >= 0. Its unit follows
+            ``cost_limit_type``. The default 0.0 tolerates no cost at all (the paper's
+            "always in a valid state" for 0/1 costs). ``None``: unconstrained (plain SAC).
+        cost_limit_type: ``"per_step"``: ``E_pi[c(s, a)] <= cost_limit``, the paper's
+            per-step constraint used for transfer, measured as the mean cost of the last
+            ``cost_window_steps`` transitions. ``"per_episode"``: ``E_pi[C(tau)] <=
+            cost_limit`` with ``C`` the undiscounted episode cost (the safe-RL
+            convention), measured as the mean cost of the last ``cost_window_episodes``
+            finished episodes.
+        lagrange_update: ``"gradient"`` (projected gradient step with ``lagrange_lr``) or
+            ``"pid"`` (PID Lagrangian of Stooke et al. 2020 with ``pid_kp/ki/kd``).
+        lagrange_lr: Step size of the ``"gradient"`` multiplier update, independent of the
+            networks' ``learning_rate``. One step is made per :meth:`train` call that has
+            new measurements (every call for ``"per_step"``; after each finished episode
+            for ``"per_episode"``); the error ``J_c - cost_limit`` it multiplies is in the
+            constraint's unit, so scale it with the limit.
+        initial_lagrange_multiplier: ``lambda`` before the first update, >= 0.
+        lambda_max: Optional cap on ``lambda`` (``None``: no cap).
+        pid_kp: Proportional gain of the ``"pid"`` update.
+        pid_ki: Integral gain of the ``"pid"`` update (the ``lagrange_lr`` of its integral).
+        pid_kd: Derivative gain of the ``"pid"`` update (on increases of the measured cost).
+        cost_gamma: Discount of the cost critics; ``None`` uses ``gamma``, so that the actor
+            maximises the discounted Lagrangian ``r - lambda * c`` of one discount.
+        cost_critic_reduction: How the twin cost critics are combined, in their Bellman
+            target and in the actor loss: ``"max"`` (pessimistic for a cost, the mirror of
+            SAC's min over reward critics) or ``"mean"``.
+        cost_window_steps: Transitions (over all envs) averaged by the ``"per_step"``
+            measured cost.
+        cost_window_episodes: Finished episodes averaged by the ``"per_episode"`` measured
+            cost.
+        _init_setup_model: Whether to build the networks at construction.
+        kwargs: The learner's arguments (SAC's: see
+            :class:`~tcl_sb3.sac_lag.base.SACBase`). Unconstrained runs accept envs
+            without ``info["cost"]`` (``require_cost`` of the replay buffer defaults to
+            ``cost_limit is not None``).
+
+    Raises:
+        ValueError: On an invalid constraint argument (a negative or NaN ``cost_limit``,
+            an unknown mode, ...), or a policy without cost critics.
     """
 
+    #: The tensorboard run of :meth:`learn` without a ``tb_log_name`` (the learner's name).
+    default_tb_log_name: ClassVar[str] = "run"
     cost_critic: EnsembleCritic | ContinuousCritic
     cost_critic_target: EnsembleCritic | ContinuousCritic | None
 
-    def _init_lagrangian(
+    def __init__(
         self,
+        policy: Any,
+        env: GymEnv | str,
         *,
-        cost_limit: float | None,
-        cost_limit_type: CostLimitType,
-        lagrange: LagrangeMultiplier,
-        cost_gamma: float,
-        cost_critic_reduction: CostCriticReduction,
-        cost_window_steps: int,
-        cost_window_episodes: int,
+        cost_limit: float | None = 0.0,
+        cost_limit_type: CostLimitType = "per_step",
+        lagrange_update: LagrangeUpdate = "gradient",
+        lagrange_lr: float = 0.01,
+        initial_lagrange_multiplier: float = 0.0,
+        lambda_max: float | None = None,
+        pid_kp: float = 1.0,
+        pid_ki: float = 0.01,
+        pid_kd: float = 0.0,
+        cost_gamma: float | None = None,
+        cost_critic_reduction: CostCriticReduction = "max",
+        cost_window_steps: int = 1000,
+        cost_window_episodes: int = 10,
+        _init_setup_model: bool = True,
+        **kwargs: Any,
     ) -> None:
-        """Set the constraint's attributes (checked by :func:`check_lagrangian_arguments`)."""
-        self.cost_limit = cost_limit
+        # Unconstrained runs accept envs without info["cost"] (their costs are NaN)
+        replay_buffer_kwargs = {
+            "require_cost": cost_limit is not None,
+            **(kwargs.pop("replay_buffer_kwargs", None) or {}),
+        }
+        super().__init__(
+            policy,
+            env,
+            replay_buffer_kwargs=replay_buffer_kwargs,
+            _init_setup_model=False,
+            **kwargs,
+        )
+        # Checked before any network is built; cost_gamma=None is the learner's gamma
+        self.cost_limit, self.cost_gamma = check_lagrangian_arguments(
+            cost_limit=cost_limit,
+            cost_limit_type=cost_limit_type,
+            cost_critic_reduction=cost_critic_reduction,
+            cost_gamma=cost_gamma,
+            gamma=self.gamma,
+            cost_window_steps=cost_window_steps,
+            cost_window_episodes=cost_window_episodes,
+        )
+        # The multiplier checks its own arguments, and holds its hyperparameters and state
+        # (saved with the model)
+        self.lagrange = LagrangeMultiplier(
+            initial_value=initial_lagrange_multiplier,
+            update=lagrange_update,
+            lr=lagrange_lr,
+            kp=pid_kp,
+            ki=pid_ki,
+            kd=pid_kd,
+            max_value=lambda_max,
+        )
         self.cost_limit_type: CostLimitType = cost_limit_type
-        self.cost_gamma = cost_gamma
         self.cost_critic_reduction: CostCriticReduction = cost_critic_reduction
         self.cost_window_steps = cost_window_steps
         self.cost_window_episodes = cost_window_episodes
-        # The multiplier holds its hyperparameters and state (saved with the model)
-        self.lagrange = lagrange
         # The measured constraint value's samples (filled by _record_costs)
         self._step_cost_window: deque[float] = deque(maxlen=cost_window_steps)
         self._episode_cost_window: deque[float] = deque(maxlen=cost_window_episodes)
         # Measurements (transitions or episodes) not yet used by a multiplier update
         self._new_cost_measurements = 0
+        if _init_setup_model:
+            self._setup_model()
+
+    def learn(
+        self: SelfLagrangianMixin,
+        total_timesteps: int,
+        callback: MaybeCallback = None,
+        log_interval: int = 4,
+        tb_log_name: str | None = None,
+        reset_num_timesteps: bool = True,
+        progress_bar: bool = False,
+    ) -> SelfLagrangianMixin:
+        """Train for ``total_timesteps`` env steps (SB3's ``learn``).
+
+        Args:
+            total_timesteps: Number of env steps (over all envs).
+            callback: Callback(s) called at every step.
+            log_interval: Episodes between two log dumps.
+            tb_log_name: Name of the tensorboard run (``None``:
+                :attr:`default_tb_log_name`, e.g. ``"SACLag"``).
+            reset_num_timesteps: Whether to reset the timestep counter (and the rollout
+                statistics).
+            progress_bar: Display a progress bar (tqdm and rich).
+
+        Returns:
+            The trained model.
+        """
+        return super().learn(
+            total_timesteps=total_timesteps,
+            callback=callback,
+            log_interval=log_interval,
+            tb_log_name=self.default_tb_log_name if tb_log_name is None else tb_log_name,
+            reset_num_timesteps=reset_num_timesteps,
+            progress_bar=progress_bar,
+        )
 
     @property
     def constrained(self) -> bool:
@@ -312,12 +451,8 @@ class LagrangianMixin(SACBase):
     def cost_q_value(self, observations: th.Tensor, actions_pi: th.Tensor) -> th.Tensor:
         """The cost value the actor's Lagrangian penalises: ``reduce_j Q_c,j(s, a)``.
 
-        Args:
-            observations: States ``s``.
-            actions_pi: ``a ~ pi(.|s)``, differentiable (reparameterised).
-
-        Returns:
-            Values, shape ``(batch, 1)``.
+        The counterpart of :meth:`actor_q_value` (same arguments, values of shape
+        ``(batch, 1)``) for the cost critics.
         """
         return self._reduce_cost_q(stacked_q_values(self.cost_critic, observations, actions_pi))
 
@@ -392,6 +527,7 @@ __all__ = [
     "CostCriticReduction",
     "CostLimitType",
     "LagrangeUpdate",
+    "LagrangianKwargs",
     "LagrangianMixin",
     "ParameterPairs",
     "check_lagrangian_arguments",

@@ -37,10 +37,10 @@ from typing import Any, ClassVar, TypeVar
 import numpy as np
 import torch as th
 from gymnasium import spaces
-from stable_baselines3.common.noise import ActionNoise
 from stable_baselines3.common.policies import BasePolicy, ContinuousCritic
-from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
+from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.utils import polyak_update
+from typing_extensions import Unpack
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids, so TCL("MlpPolicy", "TCL/...") works)
 from tcl_sb3.common.checks import check_int_sequence
@@ -53,8 +53,9 @@ from tcl_sb3.demonstrations import (
     mirror_demonstrations,
     resolve_demonstrations,
 )
+from tcl_sb3.sac_lag.arguments import TargetNetworkKwargs
 from tcl_sb3.sac_lag.base import SACBase
-from tcl_sb3.sac_lag.buffers import CostReplayBuffer, CostReplayBufferSamples
+from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
 from tcl_sb3.sac_lag.policies import MlpPolicy, SACLagPolicy
 from tcl_sb3.tcl import env_features
 from tcl_sb3.tcl.config import DecompositionConfig, RewardLearningConfig, as_config
@@ -105,46 +106,26 @@ class TCL(SACBase):
             about the constraint is assumed). Passing fewer (e.g. the env's
             ``constraint_feature_indices``, the features its true cost is defined on) is
             prior knowledge of where the constraint lies.
-        demonstration_ratio: Share of each SAC minibatch of the policy step drawn from
-            ``D_E`` instead of the replay buffer, in ``[0, 1)`` (0: the agent's own
-            rollouts only). The soft Bellman equation of ``Q`` on ``r_theta`` holds on
-            any transition, so demonstration transitions are valid off-policy data; they
-            show the critic the high-reward states early (RLPD's symmetric sampling).
         reward_learning: The learned reward and its IRL step: a
             :class:`~tcl_sb3.tcl.config.RewardLearningConfig` or a mapping of its fields
             (``None``: the defaults).
         decomposition: The reward decomposition ``J_RD`` and its step: a
             :class:`~tcl_sb3.tcl.config.DecompositionConfig` or a mapping of its fields
             (``None``: the defaults).
-        learning_rate: Adam learning rate of the actor, critics and temperature.
-        buffer_size: Size of the replay buffer.
-        learning_starts: Transitions collected before learning starts.
-        batch_size: Minibatch size of each SAC gradient step.
-        tau: Polyak coefficient of the target networks (critics and ``Q_p``).
-        gamma: Discount factor (also of ``Q_p``).
-        train_freq: Update the model every ``train_freq`` steps (or ``(n, "episode")``).
-        gradient_steps: SAC gradient steps per :meth:`train` call (-1: as many as steps).
-        action_noise: Optional action noise for exploration.
-        replay_buffer_class: A :class:`CostReplayBuffer` subclass (``None``: that class).
-        replay_buffer_kwargs: Keyword arguments of the replay buffer.
-        optimize_memory_usage: SB3's memory-efficient replay buffer variant.
         ent_coef: SAC's entropy coefficient ``alpha`` (``"auto_<init>"`` to learn it). The
             default starts at 0.1 rather than SAC's 1.0: the regularised learned reward is
             bounded (about ``[-1/(2 c_2), 1/(2 c_2)]``, much less with the gradient
             penalty), so an initial 1.0 would drown it in the entropy bonus for thousands
             of steps. It is also the temperature of the KL term of ``J_RD``.
-        target_update_interval: SAC gradient steps between target updates.
-        target_entropy: Target entropy of the learned ``alpha``.
-        use_sde: Use generalised State-Dependent Exploration.
-        sde_sample_freq: Sample a new gSDE noise matrix every n steps.
-        use_sde_at_warmup: Use gSDE instead of uniform sampling during warm-up.
-        stats_window_size: Episodes averaged by the rollout logs.
-        tensorboard_log: Tensorboard log directory.
-        policy_kwargs: Keyword arguments of the policy (``n_cost_critics`` defaults to 0).
-        verbose: 0 silent, 1 info, 2 debug.
-        seed: Seed of the random generators.
-        device: PyTorch device.
         _init_setup_model: Whether to build the networks at construction.
+        kwargs: SAC's other arguments (see :class:`~tcl_sb3.sac_lag.base.SACBase`), with
+            its defaults. ``demonstration_ratio`` is the share of each SAC minibatch of the
+            policy step drawn from ``D_E`` instead of the replay buffer, in ``[0, 1)`` (0:
+            the agent's own rollouts only): the soft Bellman equation of ``Q`` on
+            ``r_theta`` holds on any transition, so demonstration transitions are valid
+            off-policy data; they show the critic the high-reward states early (RLPD's
+            symmetric sampling). ``tau`` and ``gamma`` are also those of ``Q_p``;
+            ``policy_kwargs``' ``n_cost_critics`` defaults to 0.
 
     Raises:
         ValueError: With no demonstrations and none shipped for the env, no task
@@ -169,34 +150,11 @@ class TCL(SACBase):
         mirror_demonstrations: bool = False,
         task_feature_indices: Sequence[int] | None = None,
         constraint_obs_indices: Sequence[int] | None = None,
-        demonstration_ratio: float = 0.5,
         reward_learning: RewardLearningConfig | Mapping[str, Any] | None = None,
         decomposition: DecompositionConfig | Mapping[str, Any] | None = None,
-        learning_rate: float | Schedule = 3e-4,
-        buffer_size: int = 1_000_000,
-        learning_starts: int = 100,
-        batch_size: int = 256,
-        tau: float = 0.005,
-        gamma: float = 0.99,
-        train_freq: int | tuple[int, str] = 1,
-        gradient_steps: int = 1,
-        action_noise: ActionNoise | None = None,
-        replay_buffer_class: type[CostReplayBuffer] | None = None,
-        replay_buffer_kwargs: dict[str, Any] | None = None,
-        optimize_memory_usage: bool = False,
         ent_coef: str | float = "auto_0.1",
-        target_update_interval: int = 1,
-        target_entropy: str | float = "auto",
-        use_sde: bool = False,
-        sde_sample_freq: int = -1,
-        use_sde_at_warmup: bool = False,
-        stats_window_size: int = 100,
-        tensorboard_log: str | None = None,
-        policy_kwargs: dict[str, Any] | None = None,
-        verbose: int = 0,
-        seed: int | None = None,
-        device: th.device | str = "auto",
         _init_setup_model: bool = True,
+        **kwargs: Unpack[TargetNetworkKwargs],
     ) -> None:
         reward_config = as_config(RewardLearningConfig, reward_learning, "reward_learning")
         decomposition_config = as_config(DecompositionConfig, decomposition, "decomposition")
@@ -220,37 +178,15 @@ class TCL(SACBase):
         # The id of the demonstrations shipped for the env, read before SB3 makes the env
         self._env_id: str | None = env_id_of(env)
 
+        # No constraint is learned by RL here: no cost critics
+        kwargs["policy_kwargs"] = {"n_cost_critics": 0, **(kwargs.get("policy_kwargs") or {})}
         super().__init__(
             policy,
             env,
             demonstrations=demonstrations,
-            demonstration_ratio=demonstration_ratio,
-            learning_rate=learning_rate,
-            buffer_size=buffer_size,
-            learning_starts=learning_starts,
-            batch_size=batch_size,
-            tau=tau,
-            gamma=gamma,
-            train_freq=train_freq,
-            gradient_steps=gradient_steps,
-            action_noise=action_noise,
-            replay_buffer_class=replay_buffer_class,
-            replay_buffer_kwargs=replay_buffer_kwargs,
-            optimize_memory_usage=optimize_memory_usage,
             ent_coef=ent_coef,
-            target_update_interval=target_update_interval,
-            target_entropy=target_entropy,
-            use_sde=use_sde,
-            sde_sample_freq=sde_sample_freq,
-            use_sde_at_warmup=use_sde_at_warmup,
-            stats_window_size=stats_window_size,
-            tensorboard_log=tensorboard_log,
-            # No constraint is learned by RL here: no cost critics
-            policy_kwargs={"n_cost_critics": 0, **(policy_kwargs or {})},
-            verbose=verbose,
-            seed=seed,
-            device=device,
             _init_setup_model=False,
+            **kwargs,
         )
         self.mirror_demonstrations = mirror_demonstrations
         self.reward_learning = reward_config
