@@ -16,8 +16,13 @@ What the constrained learner (:class:`~tcl_sb3.sac_lag.SACLag`) and the constrai
 * atomic ``save`` / ``save_replay_buffer`` and the checks of ``load_replay_buffer``
   (:class:`~tcl_sb3.sac_lag.persistence.AtomicSaveMixin`).
 
-With nothing overridden, one gradient step is SB3's SAC step, bit for bit under the same
-seed (``tests/test_sac_lag_run.py``).
+With nothing overridden and SB3's own modules in the policy (``actor_class=Actor``,
+``critic_class=ContinuousCritic``, ``optimizer_class=torch.optim.Adam``), one gradient step
+is SB3's SAC step, bit for bit under the same seed (``tests/test_sac_lag_run.py``); the
+default modules (:class:`~tcl_sb3.sac_lag.actor.SquashedGaussianActor`,
+:class:`~tcl_sb3.sac_lag.critics.EnsembleCritic`,
+:class:`~tcl_sb3.sac_lag.optim.FusedAdam`) compute the same functions with fewer ops
+(``tests/test_fast_modules.py``).
 """
 
 from __future__ import annotations

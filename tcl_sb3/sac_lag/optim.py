@@ -5,7 +5,7 @@ At SAC's network sizes on a CPU, ``torch.optim.Adam.step`` costs far more in Pyt
 kernel, and ``zero_grad`` plus gradient accumulation add to it each step. The learners
 compute their gradients with ``torch.autograd.grad`` and hand them to
 :meth:`FusedAdam.apply_gradients`, which calls the kernel once. The update is Adam's (Kingma
-and Ba 2015) with ``fused=True``, bit for bit (``tests/test_fused_adam.py``), and the state
+and Ba 2015) with ``fused=True``, bit for bit (``tests/test_fast_modules.py``), and the state
 dict is ``torch.optim.Adam``'s, so checkpoints load in either class.
 """
 

@@ -51,8 +51,8 @@ class CostCriticsMixin(BasePolicy):
         if self.n_cost_critics == 0:
             self.cost_critic = self.cost_critic_target = None
             return
-        # A forked RNG: SACLag(cost_limit=None) reproduces SB3's SAC bit for bit under the
-        # same seed (tests/test_sac_lag_run.py checks it)
+        # A forked RNG: SACLag(cost_limit=None) with SB3's modules reproduces SB3's SAC bit
+        # for bit under the same seed (tests/test_sac_lag_run.py checks it)
         shared = self.share_features_extractor
         with th.random.fork_rng(devices=[]):
             actor_features = self.get_submodule("actor.features_extractor")

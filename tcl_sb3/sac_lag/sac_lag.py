@@ -41,7 +41,9 @@ class SACLag(LagrangianMixin, SACBase):
     twin cost critics ``Q_c`` with targets beside SAC's reward critics, and optimises the
     actor on the Lagrangian of Eq. (crl) with a multiplier ``lambda >= 0`` updated from the
     measured constraint value. ``cost_limit=None`` disables the cost part: the same code
-    path is then SB3's SAC (bit for bit under the same seed), for subclasses and baselines.
+    path is then SB3's SAC (bit for bit under the same seed with SB3's own modules:
+    ``policy_kwargs=dict(actor_class=Actor, critic_class=ContinuousCritic,
+    optimizer_class=torch.optim.Adam)``), for subclasses and baselines.
 
     Subclasses reuse the loss pieces rather than ``train()``: override
     :meth:`_rewards` / :meth:`_costs` to train on a learned reward or cost, and
