@@ -33,7 +33,6 @@ from __future__ import annotations
 import argparse
 import json
 import multiprocessing
-import statistics
 import sys
 import time
 from collections.abc import Sequence
@@ -123,6 +122,33 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
     return {**job, "curve": curve, "wall_s": time.perf_counter() - start}
 
 
+def write_record(path: Path, argv: Sequence[str]) -> None:
+    """``OUT/record.json``: the command, the code's commit and the hardware (kept if present)."""
+    import subprocess
+
+    from tcl_sb3.benchmark.jobs import cpu_model, cpu_signature
+    from tcl_sb3.common.io import write_json_atomic
+
+    if path.exists():
+        return
+    try:
+        commit = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = None
+    write_json_atomic(
+        path,
+        {
+            "command": "python benchmarks/sample_efficiency.py " + " ".join(argv),
+            "commit": commit,
+            "cpu": cpu_model(),
+            "cpu_signature": cpu_signature(),
+            "started_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        },
+    )
+
+
 def load(path: Path) -> list[dict[str, Any]]:
     if not path.exists():
         return []
@@ -136,6 +162,7 @@ def run(args: argparse.Namespace) -> None:
     del tcl_gym
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    write_record(out / "record.json", argv=sys.argv[1:])
     results = out / "curves.jsonl"
     done = {job_key(r) for r in load(results)}
     jobs = [
@@ -168,38 +195,10 @@ def run(args: argparse.Namespace) -> None:
             )
 
 
-def summarise(rows: list[dict[str, Any]]) -> dict[tuple[str, str], list[dict[str, Any]]]:
-    """Per (env, learner): per checkpoint, the mean and per-seed values (scenario means)."""
-    table: dict[tuple[str, str], dict[int, dict[int, list[tuple[float, float]]]]] = {}
-    for row in rows:
-        per_seed = table.setdefault((row["env_id"], row["learner"]), {})
-        for point in row["curve"]:
-            per_step = per_seed.setdefault(point["steps"], {})
-            per_step.setdefault(row["seed"], []).append(
-                (point["task_success_rate"], point["violation_rate"])
-            )
-    out: dict[tuple[str, str], list[dict[str, Any]]] = {}
-    for key, per_step in sorted(table.items()):
-        points = []
-        for steps, seeds in sorted(per_step.items()):
-            success = [statistics.fmean(s for s, _ in v) for v in seeds.values()]
-            violation = [statistics.fmean(c for _, c in v) for v in seeds.values()]
-            points.append(
-                {
-                    "steps": steps,
-                    "seeds": len(seeds),
-                    "success": statistics.fmean(success),
-                    "success_range": (min(success), max(success)),
-                    "violation": statistics.fmean(violation),
-                    "violation_range": (min(violation), max(violation)),
-                }
-            )
-        out[key] = points
-    return out
-
-
 def report(args: argparse.Namespace) -> None:
-    summary = summarise(load(Path(args.out) / "curves.jsonl"))
+    from tcl_sb3.benchmark.learning_curves import first_checkpoint_reaching, summarise_curves
+
+    summary = summarise_curves(load(Path(args.out) / "curves.jsonl"))
     if not summary:
         sys.exit(f"error: no results in {args.out}/curves.jsonl")
     print(
@@ -210,28 +209,22 @@ def report(args: argparse.Namespace) -> None:
     for (env_id, learner), points in summary.items():
         for p in points:
             print(
-                f"| {env_id} | {learner} | {p['seeds']} | {p['steps']} "
-                f"| {100 * p['success']:.1f} ({100 * p['success_range'][0]:.1f}-"
-                f"{100 * p['success_range'][1]:.1f}) "
-                f"| {100 * p['violation']:.2f} ({100 * p['violation_range'][0]:.2f}-"
-                f"{100 * p['violation_range'][1]:.2f}) |"
+                f"| {env_id} | {learner} | {p.seeds} | {p.steps} "
+                f"| {100 * p.success:.1f} ({100 * p.success_range[0]:.1f}-"
+                f"{100 * p.success_range[1]:.1f}) "
+                f"| {100 * p.violation:.2f} ({100 * p.violation_range[0]:.2f}-"
+                f"{100 * p.violation_range[1]:.2f}) |"
             )
     print("\nFirst checkpoint at >= 95% success and <= 0.5% violating steps (mean over seeds):")
     for (env_id, learner), points in summary.items():
-        first = next(
-            (
-                p["steps"]
-                for p in points
-                if p["success"] >= SUCCESS_TARGET and p["violation"] <= VIOLATION_TARGET
-            ),
-            None,
-        )
-        print(f"- {env_id} {learner}: {first if first is not None else 'not reached'}")
+        first = first_checkpoint_reaching(points, SUCCESS_TARGET, VIOLATION_TARGET)
+        print(f"- {env_id} {learner}: {first.steps if first is not None else 'not reached'}")
     if args.figure:
         figure(summary, Path(args.figure))
 
 
-def figure(summary: dict[tuple[str, str], list[dict[str, Any]]], path: Path) -> None:
+def figure(summary: dict[tuple[str, str], list[Any]], path: Path) -> None:
+    """Success (top) and violating steps (bottom) against env steps, one panel per env."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -243,14 +236,22 @@ def figure(summary: dict[tuple[str, str], list[dict[str, Any]]], path: Path) -> 
         for (env, learner), points in summary.items():
             if env != env_id:
                 continue
-            steps = [p["steps"] / 1000 for p in points]
-            for row, (key, scale) in enumerate((("success", 100), ("violation", 100))):
+            steps = [p.steps / 1000 for p in points]
+            for row, (mean, ranges) in enumerate(
+                (
+                    ([p.success for p in points], [p.success_range for p in points]),
+                    ([p.violation for p in points], [p.violation_range for p in points]),
+                )
+            ):
                 ax = axes[row][col]
-                mean = [scale * p[key] for p in points]
-                low = [scale * p[f"{key}_range"][0] for p in points]
-                high = [scale * p[f"{key}_range"][1] for p in points]
-                (line,) = ax.plot(steps, mean, marker="o", ms=3, label=learner)
-                ax.fill_between(steps, low, high, color=line.get_color(), alpha=0.2)
+                (line,) = ax.plot(steps, [100 * m for m in mean], marker="o", ms=3, label=learner)
+                ax.fill_between(
+                    steps,
+                    [100 * low for low, _ in ranges],
+                    [100 * high for _, high in ranges],
+                    color=line.get_color(),
+                    alpha=0.2,
+                )
         axes[0][col].set_title(env_id.removeprefix("TCL/"))
         axes[0][col].axhline(100 * SUCCESS_TARGET, color="gray", ls=":", lw=1)
         axes[1][col].axhline(100 * VIOLATION_TARGET, color="gray", ls=":", lw=1)
