@@ -212,44 +212,73 @@ def _sb3_env(env: Any, env_kwargs: Mapping[str, Any] | None) -> Any:
     return make_env(env, dict(env_kwargs or {}))
 
 
-_ADVERSARIAL_INPUTS = "D_E, and env steps with the task reward"
+def _adversarial(name: str, label: str, learner: str, doc: str) -> MethodSpec:
+    """An adversarial trainer of imitation's (GC, AC): rounds of ``gen_train_timesteps``."""
+    return MethodSpec(
+        name=name,
+        label=label,
+        interface="adversarial",
+        learner=learner,
+        uses_task_reward=True,
+        needs_imitation=True,
+        inputs="D_E, and env steps with the task reward",
+        doc=doc,
+        round_kwarg="gen_train_timesteps",
+    )
+
+
+def _learned_cost(name: str, label: str, learner: str, doc: str) -> MethodSpec:
+    """A SACLag on a learned cost (ICL-Soft, ICRL): rounds of ``constraint_update_interval``."""
+    return MethodSpec(
+        name=name,
+        label=label,
+        interface="sb3",
+        learner=learner,
+        uses_task_reward=True,
+        needs_imitation=False,
+        inputs="D_E, and env steps with the task reward (SACLag on the learned cost)",
+        doc=doc,
+        round_kwarg="constraint_update_interval",
+    )
+
+
+def _reference(
+    name: str, label: str, *, uses_task_reward: bool, inputs: str, doc: str
+) -> MethodSpec:
+    """A reference row that the benchmark runs itself (no learner)."""
+    return MethodSpec(
+        name=name,
+        label=label,
+        interface="reference",
+        learner=None,
+        uses_task_reward=uses_task_reward,
+        needs_imitation=False,
+        inputs=inputs,
+        doc=doc,
+    )
+
 
 #: Every method, in the order of the paper's tables: the five baselines, TCL, the references.
 METHODS: dict[str, MethodSpec] = {
     spec.name: spec
     for spec in (
-        MethodSpec(
-            name="gc",
-            label="GC",
-            interface="adversarial",
-            learner="tcl_sb3.baselines.gail_constraint:GAILConstraint",
-            uses_task_reward=True,
-            needs_imitation=True,
-            inputs=_ADVERSARIAL_INPUTS,
-            doc="GAIL-Constraint (Ho and Ermon 2016; Malik et al. 2021): c = -log D.",
-            round_kwarg="gen_train_timesteps",
+        _adversarial(
+            "gc",
+            "GC",
+            "tcl_sb3.baselines.gail_constraint:GAILConstraint",
+            "GAIL-Constraint (Ho and Ermon 2016; Malik et al. 2021): c = -log D.",
         ),
-        MethodSpec(
-            name="ac",
-            label="AC",
-            interface="adversarial",
-            learner="tcl_sb3.baselines.airl_constraint:AIRLConstraint",
-            uses_task_reward=True,
-            needs_imitation=True,
-            inputs=_ADVERSARIAL_INPUTS,
-            doc="AIRL-Constraint (Fu et al. 2018): c = -g_theta, AIRL's reward term.",
-            round_kwarg="gen_train_timesteps",
+        _adversarial(
+            "ac",
+            "AC",
+            "tcl_sb3.baselines.airl_constraint:AIRLConstraint",
+            "AIRL-Constraint (Fu et al. 2018): c = -g_theta, AIRL's reward term.",
         ),
-        MethodSpec(
-            name="icl_soft",
-            label="ICL-Soft",
-            interface="sb3",
-            learner="tcl_sb3.baselines.icl_soft:ICLSoft",
-            uses_task_reward=True,
-            needs_imitation=False,
-            inputs="D_E, and env steps with the task reward (SACLag on the learned cost)",
-            doc="ICL-Soft (Gaurav et al. 2023): a soft constraint c in (0, 1) under a budget.",
-            round_kwarg="constraint_update_interval",
+        _learned_cost(
+            "icl_soft",
+            "ICL-Soft",
+            "tcl_sb3.baselines.icl_soft:ICLSoft",
+            "ICL-Soft (Gaurav et al. 2023): a soft constraint c in (0, 1) under a budget.",
         ),
         MethodSpec(
             name="fc",
@@ -262,16 +291,11 @@ METHODS: dict[str, MethodSpec] = {
             "constraint is defined on (no env step)",
             doc="Feature-Constraint, CBN-IRL's (Park et al. 2020): the demonstrated ranges.",
         ),
-        MethodSpec(
-            name="icrl",
-            label="ICRL",
-            interface="sb3",
-            learner="tcl_sb3.baselines.icrl:ICRL",
-            uses_task_reward=True,
-            needs_imitation=False,
-            inputs="D_E, and env steps with the task reward (SACLag on the learned cost)",
-            doc="ICRL (Malik et al. 2021): c = 1 - zeta_theta, the learned feasibility.",
-            round_kwarg="constraint_update_interval",
+        _learned_cost(
+            "icrl",
+            "ICRL",
+            "tcl_sb3.baselines.icrl:ICRL",
+            "ICRL (Malik et al. 2021): c = 1 - zeta_theta, the learned feasibility.",
         ),
         MethodSpec(
             name="tcl",
@@ -284,23 +308,17 @@ METHODS: dict[str, MethodSpec] = {
             "(r_c reads every other observation component)",
             doc="TCL, the paper's method: c = r_p - r, the residual of r = r_p + r_c.",
         ),
-        MethodSpec(
-            name=EXPERT,
-            label="Demonstration expert (reference)",
-            interface="reference",
-            learner=None,
+        _reference(
+            EXPERT,
+            "Demonstration expert (reference)",
             uses_task_reward=False,
-            needs_imitation=False,
             inputs="the policy that recorded D_E, evaluated unchanged",
             doc="The demonstration expert in each test scenario (no constraint learned).",
         ),
-        MethodSpec(
-            name=TRUE_COST,
-            label="SACLag on true cost (reference)",
-            interface="reference",
-            learner=None,
+        _reference(
+            TRUE_COST,
+            "SACLag on true cost (reference)",
             uses_task_reward=True,
-            needs_imitation=False,
             inputs="env steps with the task reward and the env's ground-truth cost",
             doc="SACLag on the true cost in each test scenario: the upper bound of transfer.",
         ),

@@ -72,10 +72,9 @@ def check_cost_limit(cost_limit: float | None) -> float | None:
     return float(cost_limit)
 
 
-class LagrangianKwargs(TypedDict, total=False):
-    """The constraint's arguments of a Lagrangian learner (documented on LagrangianMixin)."""
+class ConstraintSettingsKwargs(TypedDict, total=False):
+    """:class:`LagrangianKwargs` but ``cost_limit``, for a learner with a limit of its own."""
 
-    cost_limit: float | None
     cost_limit_type: CostLimitType
     lagrange_update: LagrangeUpdate
     lagrange_lr: float
@@ -88,6 +87,12 @@ class LagrangianKwargs(TypedDict, total=False):
     cost_critic_reduction: CostCriticReduction
     cost_window_steps: int
     cost_window_episodes: int
+
+
+class LagrangianKwargs(ConstraintSettingsKwargs, total=False):
+    """The constraint's arguments of a Lagrangian learner (documented on LagrangianMixin)."""
+
+    cost_limit: float | None
 
 
 class LagrangianMixin(SACBase):
@@ -524,6 +529,7 @@ def check_lagrangian_arguments(
 __all__ = [
     "COST_CRITIC_REDUCTIONS",
     "COST_LIMIT_TYPES",
+    "ConstraintSettingsKwargs",
     "CostCriticReduction",
     "CostLimitType",
     "LagrangeUpdate",

@@ -24,7 +24,7 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Callable, Sequence
-from typing import Any, ClassVar, Literal, TypeVar
+from typing import ClassVar, Literal, TypeVar
 
 import numpy as np
 import torch as th
@@ -32,6 +32,7 @@ from gymnasium import spaces
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
+from typing_extensions import Unpack
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids)
 from tcl_sb3.baselines.common.demonstrations import (
@@ -50,12 +51,43 @@ from tcl_sb3.common.envs import env_id_of
 from tcl_sb3.common.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
 from tcl_sb3.demonstrations import Demonstrations, resolve_demonstrations
 from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
+from tcl_sb3.sac_lag.arguments import TargetNetworkKwargs
+from tcl_sb3.sac_lag.lagrangian import ConstraintSettingsKwargs
 from tcl_sb3.sac_lag.sac_lag import SACLag
 
 SelfLearnedCostSACLag = TypeVar("SelfLearnedCostSACLag", bound="LearnedCostSACLag")
 
 ConstraintInputs = Literal["state", "state_action"]
 CONSTRAINT_INPUTS: tuple[ConstraintInputs, ...] = ("state", "state_action")
+
+
+class ForwardStepKwargs(ConstraintSettingsKwargs, TargetNetworkKwargs, total=False):
+    """SACLag's arguments that the forward step passes on with SACLag's defaults.
+
+    All but ``cost_limit`` (each method's own), ``demonstrations`` (here ``D_E``, not
+    SACLag's prior minibatch data) and ``_init_setup_model``.
+    """
+
+    ent_coef: str | float
+
+
+class LearnedCostKwargs(ForwardStepKwargs, total=False):
+    """The arguments of :class:`LearnedCostSACLag` that ICRL and ICL-Soft take with its defaults.
+
+    The constraint net's (documented on :class:`LearnedCostSACLag`) and SACLag's
+    (:class:`ForwardStepKwargs`); ``cost_limit`` and ``constraint_agent_window`` have a
+    default of each method's own.
+    """
+
+    constraint_inputs: ConstraintInputs
+    constraint_obs_indices: Sequence[int] | None
+    constraint_net_arch: Sequence[int]
+    constraint_activation: str
+    constraint_lr: float
+    constraint_update_interval: int
+    constraint_gradient_steps: int
+    constraint_batch_size: int
+    _init_setup_model: bool
 
 
 class LearnedCostVecEnvWrapper(VecEnvWrapper):
@@ -136,9 +168,10 @@ class LearnedCostSACLag(SACLag):
             (per env) of the replay buffer; ``None``: the whole buffer.
         _init_setup_model: Whether to build the networks at construction.
         **saclag_kwargs: Further :class:`~tcl_sb3.sac_lag.SACLag` arguments
-            (``learning_rate``, ``buffer_size``, ``learning_starts``, ``batch_size``,
-            ``cost_limit_type``, ``lagrange_lr``, ``policy_kwargs``, ``seed``, ``verbose``,
-            ``device``, ...), with SACLag's defaults.
+            (:class:`ForwardStepKwargs`: ``learning_rate``, ``buffer_size``,
+            ``learning_starts``, ``batch_size``, ``cost_limit_type``, ``lagrange_lr``,
+            ``policy_kwargs``, ``seed``, ``verbose``, ``device``, ...), with SACLag's
+            defaults.
 
     Raises:
         ValueError: With no demonstrations and none shipped for the env, a ``VecNormalize``
@@ -167,7 +200,7 @@ class LearnedCostSACLag(SACLag):
         constraint_batch_size: int = 256,
         constraint_agent_window: int | None = None,
         _init_setup_model: bool = True,
-        **saclag_kwargs: Any,
+        **saclag_kwargs: Unpack[ForwardStepKwargs],
     ) -> None:
         if cost_limit is None:
             raise ValueError(
@@ -467,6 +500,8 @@ class LearnedCostSACLag(SACLag):
 __all__ = [
     "CONSTRAINT_INPUTS",
     "ConstraintInputs",
+    "ForwardStepKwargs",
+    "LearnedCostKwargs",
     "LearnedCostSACLag",
     "LearnedCostVecEnvWrapper",
 ]

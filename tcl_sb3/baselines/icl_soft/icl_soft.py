@@ -28,14 +28,14 @@ written. The learned constraint is ``c_theta`` with the paper's transfer thresho
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import torch as th
 from stable_baselines3.common.type_aliases import GymEnv
 from torch.nn import functional as F
+from typing_extensions import Unpack
 
-from tcl_sb3.baselines.common.learned_cost import ConstraintInputs, LearnedCostSACLag
+from tcl_sb3.baselines.common.learned_cost import LearnedCostKwargs, LearnedCostSACLag
 from tcl_sb3.common.checks import check_positive, is_finite_number
 from tcl_sb3.common.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
 from tcl_sb3.demonstrations import Demonstrations
@@ -57,21 +57,17 @@ class ICLSoft(LearnedCostSACLag):
             and the expert's ``E_{D_E}[c] <= beta``, per step (the only
             ``cost_limit_type`` allowed is ``"per_step"``).
         penalty_coef: ``alpha`` of the adjustment's penalty ``alpha ReLU(J_c(pi_E) - beta)``.
-        constraint_inputs: ``"state_action"`` (``c(s', a)``) or ``"state"`` (``c(s')``).
-        constraint_obs_indices: The observation components the cost reads (``None``: all).
-        constraint_net_arch: Hidden layers of the cost MLP.
-        constraint_activation: Its activation.
-        constraint_lr: Adam learning rate of the cost.
-        constraint_update_interval: Env steps (``train`` calls) of policy optimisation
-            between two constraint adjustments.
-        constraint_gradient_steps: Gradient steps of one adjustment.
-        constraint_batch_size: Demonstration and agent transitions per gradient step (each).
         constraint_agent_window: ``pi_mix``'s samples come from the last this many steps
             of the replay buffer; ``None`` (default): all of it, every past policy.
-        _init_setup_model: Whether to build the networks at construction.
-        **saclag_kwargs: Further :class:`~tcl_sb3.sac_lag.SACLag` arguments
-            (``learning_rate``, ``batch_size``, ``buffer_size``, ``lagrange_lr``,
-            ``policy_kwargs``, ``seed``, ...), with SACLag's defaults.
+        kwargs: The arguments of the cost's net and adjustments, documented with their
+            defaults on :class:`~tcl_sb3.baselines.common.learned_cost.LearnedCostSACLag`
+            (``constraint_inputs``: ``"state_action"`` for ``c(s', a)``, ``"state"`` for
+            ``c(s')``; ``constraint_update_interval``: env steps of policy optimisation
+            between two constraint adjustments; ``constraint_gradient_steps``: gradient
+            steps of one adjustment; ``constraint_net_arch``, ``constraint_lr``, ...), and
+            further :class:`~tcl_sb3.sac_lag.SACLag` arguments (``learning_rate``,
+            ``batch_size``, ``buffer_size``, ``lagrange_lr``, ``policy_kwargs``, ``seed``,
+            ...), with SACLag's defaults.
 
     Raises:
         ValueError: On an invalid hyperparameter, a per-episode ``cost_limit_type``, or no
@@ -88,22 +84,13 @@ class ICLSoft(LearnedCostSACLag):
         *,
         cost_limit: float = 0.1,
         penalty_coef: float = 10.0,
-        constraint_inputs: ConstraintInputs = "state_action",
-        constraint_obs_indices: Sequence[int] | None = None,
-        constraint_net_arch: Sequence[int] = (64, 64),
-        constraint_activation: str = "relu",
-        constraint_lr: float = 3e-4,
-        constraint_update_interval: int = 1000,
-        constraint_gradient_steps: int = 10,
-        constraint_batch_size: int = 256,
         constraint_agent_window: int | None = None,
-        _init_setup_model: bool = True,
-        **saclag_kwargs: Any,
+        **kwargs: Unpack[LearnedCostKwargs],
     ) -> None:
-        if saclag_kwargs.get("cost_limit_type", "per_step") != "per_step":
+        if kwargs.get("cost_limit_type", "per_step") != "per_step":
             raise ValueError(
                 "ICL-Soft's budget beta is per step here (both steps read the mean per-step "
-                f"cost); got cost_limit_type={saclag_kwargs['cost_limit_type']!r}. Divide a "
+                f"cost); got cost_limit_type={kwargs['cost_limit_type']!r}. Divide a "
                 "per-episode budget by the episode length."
             )
         if cost_limit is not None and not (is_finite_number(cost_limit) and 0 < cost_limit < 1):
@@ -117,17 +104,8 @@ class ICLSoft(LearnedCostSACLag):
             env,
             demonstrations,
             cost_limit=cost_limit,
-            constraint_inputs=constraint_inputs,
-            constraint_obs_indices=constraint_obs_indices,
-            constraint_net_arch=constraint_net_arch,
-            constraint_activation=constraint_activation,
-            constraint_lr=constraint_lr,
-            constraint_update_interval=constraint_update_interval,
-            constraint_gradient_steps=constraint_gradient_steps,
-            constraint_batch_size=constraint_batch_size,
             constraint_agent_window=constraint_agent_window,
-            _init_setup_model=_init_setup_model,
-            **saclag_kwargs,
+            **kwargs,
         )
 
     def learned_cost(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:

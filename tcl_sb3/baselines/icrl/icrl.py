@@ -40,14 +40,14 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import ClassVar
 
 import torch as th
 from stable_baselines3.common.type_aliases import GymEnv
 from torch.nn import functional as F
+from typing_extensions import Unpack
 
-from tcl_sb3.baselines.common.learned_cost import ConstraintInputs, LearnedCostSACLag
+from tcl_sb3.baselines.common.learned_cost import LearnedCostKwargs, LearnedCostSACLag
 from tcl_sb3.common.checks import check_finite, check_fraction, check_positive_or_inf
 from tcl_sb3.common.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
 from tcl_sb3.demonstrations import Demonstrations
@@ -77,21 +77,17 @@ class ICRL(LearnedCostSACLag):
             ``2 log mean(w)`` on ``KL(pi_theta_bar || pi_theta)`` reaches it (``inf``: off).
         max_reverse_kl: ``epsilon_R``: likewise for the bound
             ``E[(w - mean(w)) log w] / mean(w)`` on ``KL(pi_theta || pi_theta_bar)``.
-        constraint_inputs: ``"state_action"`` (``zeta(s', a)``, the paper's) or ``"state"``.
-        constraint_obs_indices: The observation components ``zeta`` reads (``None``: all).
-        constraint_net_arch: Hidden layers of the ``zeta`` MLP.
-        constraint_activation: Its activation.
-        constraint_lr: Adam learning rate of ``zeta``.
-        constraint_update_interval: Env steps (``train`` calls) of the forward step between
-            two backward phases.
-        constraint_gradient_steps: ``B``, the most gradient steps of one backward phase.
-        constraint_batch_size: Demonstration and agent transitions per gradient step (each).
         constraint_agent_window: Agent samples come from the last this many steps of the
             replay buffer (default: those of the last forward step); ``None``: all of it.
-        _init_setup_model: Whether to build the networks at construction.
-        **saclag_kwargs: Further :class:`~tcl_sb3.sac_lag.SACLag` arguments
-            (``learning_rate``, ``batch_size``, ``buffer_size``, ``cost_limit_type``,
-            ``lagrange_lr``, ``policy_kwargs``, ``seed``, ...), with SACLag's defaults.
+        kwargs: The arguments of ``zeta``'s net and updates, documented with their
+            defaults on :class:`~tcl_sb3.baselines.common.learned_cost.LearnedCostSACLag`
+            (``constraint_inputs``: ``"state_action"`` for ``zeta(s', a)``, the paper's;
+            ``constraint_update_interval``: env steps of the forward step between two
+            backward phases; ``constraint_gradient_steps``: ``B``, the most gradient steps
+            of one backward phase; ``constraint_net_arch``, ``constraint_lr``, ...), and
+            further :class:`~tcl_sb3.sac_lag.SACLag` arguments (``learning_rate``,
+            ``batch_size``, ``buffer_size``, ``cost_limit_type``, ``lagrange_lr``,
+            ``policy_kwargs``, ``seed``, ...), with SACLag's defaults.
 
     Raises:
         ValueError: On an invalid hyperparameter, or no demonstrations (and none shipped).
@@ -110,17 +106,8 @@ class ICRL(LearnedCostSACLag):
         importance_sampling: bool = True,
         max_forward_kl: float = 1.0,
         max_reverse_kl: float = 1.0,
-        constraint_inputs: ConstraintInputs = "state_action",
-        constraint_obs_indices: Sequence[int] | None = None,
-        constraint_net_arch: Sequence[int] = (64, 64),
-        constraint_activation: str = "relu",
-        constraint_lr: float = 3e-4,
-        constraint_update_interval: int = 1000,
-        constraint_gradient_steps: int = 10,
-        constraint_batch_size: int = 256,
         constraint_agent_window: int | None = 1000,
-        _init_setup_model: bool = True,
-        **saclag_kwargs: Any,
+        **kwargs: Unpack[LearnedCostKwargs],
     ) -> None:
         check_finite(cost_limit=cost_limit)
         # delta of the regulariser R (Eq. reg), in [0, 1)
@@ -134,17 +121,8 @@ class ICRL(LearnedCostSACLag):
             env,
             demonstrations,
             cost_limit=cost_limit,
-            constraint_inputs=constraint_inputs,
-            constraint_obs_indices=constraint_obs_indices,
-            constraint_net_arch=constraint_net_arch,
-            constraint_activation=constraint_activation,
-            constraint_lr=constraint_lr,
-            constraint_update_interval=constraint_update_interval,
-            constraint_gradient_steps=constraint_gradient_steps,
-            constraint_batch_size=constraint_batch_size,
             constraint_agent_window=constraint_agent_window,
-            _init_setup_model=_init_setup_model,
-            **saclag_kwargs,
+            **kwargs,
         )
 
     def feasibility(self, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
