@@ -24,11 +24,12 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Callable, Sequence
-from typing import ClassVar, Literal, TypeVar
+from typing import ClassVar, Literal
 
 import numpy as np
 import torch as th
 from gymnasium import spaces
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from stable_baselines3.common.vec_env.base_vec_env import VecEnvObs, VecEnvStepReturn
@@ -54,8 +55,6 @@ from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
 from tcl_sb3.sac_lag.arguments import TargetNetworkKwargs
 from tcl_sb3.sac_lag.lagrangian import ConstraintSettingsKwargs
 from tcl_sb3.sac_lag.sac_lag import SACLag
-
-SelfLearnedCostSACLag = TypeVar("SelfLearnedCostSACLag", bound="LearnedCostSACLag")
 
 ConstraintInputs = Literal["state", "state_action"]
 CONSTRAINT_INPUTS: tuple[ConstraintInputs, ...] = ("state", "state_action")
@@ -180,6 +179,7 @@ class LearnedCostSACLag(SACLag):
 
     #: The method's name, for messages and descriptions.
     method_name: ClassVar[str] = "LearnedCostSACLag"
+    default_tb_log_name: ClassVar[str] = method_name
     constraint_net: MlpRewardNet
     constraint_optimizer: th.optim.Optimizer
 
@@ -360,27 +360,15 @@ class LearnedCostSACLag(SACLag):
             )
 
     # ------------------------------------------------------------------ training
-    def learn(
-        self: SelfLearnedCostSACLag,
+    def _setup_learn(
+        self,
         total_timesteps: int,
         callback: MaybeCallback = None,
-        log_interval: int = 4,
-        tb_log_name: str | None = None,
         reset_num_timesteps: bool = True,
+        tb_log_name: str = "run",
         progress_bar: bool = False,
-    ) -> SelfLearnedCostSACLag:
-        """Train for ``total_timesteps`` env steps (SB3's ``learn``).
-
-        Args:
-            total_timesteps: Number of env steps (over all envs).
-            callback: Callback(s) called at every step.
-            log_interval: Episodes between two log dumps.
-            tb_log_name: Name of the tensorboard run (``None``: the method's name).
-            reset_num_timesteps: Whether to reset the timestep counter.
-            progress_bar: Display a progress bar (tqdm and rich).
-
-        Returns:
-            The trained model.
+    ) -> tuple[int, BaseCallback]:
+        """SB3's set-up of ``learn`` (the tensorboard run is named :attr:`method_name`).
 
         Raises:
             ValueError: If the env is wrapped in ``VecNormalize`` (the demonstrations
@@ -391,13 +379,8 @@ class LearnedCostSACLag(SACLag):
                 f"{self.method_name} does not support VecNormalize: the demonstrations' "
                 "observations are not normalised like the agent's. Train on the raw env."
             )
-        return super().learn(
-            total_timesteps=total_timesteps,
-            callback=callback,
-            log_interval=log_interval,
-            tb_log_name=self.method_name if tb_log_name is None else tb_log_name,
-            reset_num_timesteps=reset_num_timesteps,
-            progress_bar=progress_bar,
+        return super()._setup_learn(
+            total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
         )
 
     def train(self, gradient_steps: int, batch_size: int = 64) -> None:

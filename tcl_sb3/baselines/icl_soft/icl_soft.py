@@ -75,6 +75,7 @@ class ICLSoft(LearnedCostSACLag):
     """
 
     method_name: ClassVar[str] = "ICL-Soft"
+    default_tb_log_name: ClassVar[str] = method_name
 
     def __init__(
         self,

@@ -94,6 +94,7 @@ class ICRL(LearnedCostSACLag):
     """
 
     method_name: ClassVar[str] = "ICRL"
+    default_tb_log_name: ClassVar[str] = method_name
 
     def __init__(
         self,
