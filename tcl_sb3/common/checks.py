@@ -9,7 +9,7 @@ number (``True`` for a learning rate is a mistake, not 1.0).
 from __future__ import annotations
 
 import numbers
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 # One definition of "a number" for the envs and the algorithms (tcl_gym does not import tcl_sb3)
@@ -46,6 +46,12 @@ def check_non_negative(**values: Any) -> None:
     for name, value in values.items():
         if not (is_finite_number(value) and value >= 0.0):
             raise ValueError(f"`{name}` must be a finite number >= 0, got {value!r}.")
+
+
+def check_choice(name: str, value: Any, choices: Sequence[Any]) -> None:
+    """Raise ``ValueError`` unless ``value`` is one of ``choices`` (the message lists them)."""
+    if value not in choices:
+        raise ValueError(f"Unknown `{name}` {value!r}; valid ones are {choices}.")
 
 
 def check_positive_ints(**values: Any) -> None:

@@ -28,6 +28,10 @@ from torch import nn
 from tcl_sb3.common.safe_load import json_int_list, mlp_parameter_shapes
 
 #: Activation names accepted by :class:`MlpRewardNet` (names keep the config JSON-only).
+#: What a learned net reads: ``(s', a)`` or ``s'`` only (its ``use_action``).
+NetInputs = Literal["state", "state_action"]
+NET_INPUTS: tuple[NetInputs, ...] = ("state", "state_action")
+
 ACTIVATIONS: dict[str, type[nn.Module]] = {
     "relu": nn.ReLU,
     "tanh": nn.Tanh,
@@ -474,10 +478,12 @@ def n_parameters(net: nn.Module) -> int:
 __all__ = [
     "ACTIVATIONS",
     "FEATURE_TRANSFORMS",
+    "NET_INPUTS",
     "OUTPUT_TRANSFORMS",
     "FeatureTransform",
     "GroundTruthRewardNet",
     "MlpRewardNet",
+    "NetInputs",
     "OutputTransform",
     "RewardNet",
     "SumRewardNet",

@@ -33,7 +33,12 @@ import torch as th
 from stable_baselines3.common.policies import ContinuousCritic
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
 
-from tcl_sb3.common.checks import check_fraction, check_positive_ints, is_finite_number
+from tcl_sb3.common.checks import (
+    check_choice,
+    check_fraction,
+    check_positive_ints,
+    is_finite_number,
+)
 from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
 from tcl_sb3.sac_lag.base import (
     ParameterPairs,
@@ -508,15 +513,8 @@ def check_lagrangian_arguments(
         ValueError: Naming the argument that is out of range or unknown.
     """
     cost_limit = check_cost_limit(cost_limit)
-    if cost_limit_type not in COST_LIMIT_TYPES:
-        raise ValueError(
-            f"Unknown `cost_limit_type` {cost_limit_type!r}; valid ones are {COST_LIMIT_TYPES}."
-        )
-    if cost_critic_reduction not in COST_CRITIC_REDUCTIONS:
-        raise ValueError(
-            f"Unknown `cost_critic_reduction` {cost_critic_reduction!r}; "
-            f"valid ones are {COST_CRITIC_REDUCTIONS}."
-        )
+    check_choice("cost_limit_type", cost_limit_type, COST_LIMIT_TYPES)
+    check_choice("cost_critic_reduction", cost_critic_reduction, COST_CRITIC_REDUCTIONS)
     checked_gamma = check_fraction(
         "cost_gamma", gamma if cost_gamma is None else cost_gamma, include_one=True
     )

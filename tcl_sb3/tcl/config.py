@@ -15,24 +15,20 @@ from collections.abc import Mapping, Sequence
 from typing import Any, Literal, TypeVar
 
 from tcl_sb3.common.checks import (
+    check_choice,
     check_int_sequence,
     check_non_negative,
     check_positive,
     check_positive_ints,
     is_integer,
 )
-from tcl_sb3.common.reward_nets import FEATURE_TRANSFORMS, FeatureTransform
+from tcl_sb3.common.reward_nets import FEATURE_TRANSFORMS, NET_INPUTS, FeatureTransform, NetInputs
 
-RewardInputs = Literal["state", "state_action"]
-REWARD_INPUTS: tuple[RewardInputs, ...] = ("state", "state_action")
+RewardInputs = NetInputs
+REWARD_INPUTS: tuple[RewardInputs, ...] = NET_INPUTS
 
 RewardStructure = Literal["additive", "residual"]
 REWARD_STRUCTURES: tuple[RewardStructure, ...] = ("additive", "residual")
-
-
-def _check_choice(owner: str, name: str, value: Any, choices: tuple[Any, ...]) -> None:
-    if value not in choices:
-        raise ValueError(f"Unknown `{owner}.{name}` {value!r}; valid ones are {choices}.")
 
 
 def _layers(owner: str, name: str, value: Any) -> tuple[int, ...]:
@@ -92,11 +88,11 @@ class RewardLearningConfig:
 
     def __post_init__(self) -> None:
         owner = type(self).__name__
-        _check_choice(owner, "structure", self.structure, REWARD_STRUCTURES)
-        _check_choice(owner, "inputs", self.inputs, REWARD_INPUTS)
+        check_choice(f"{owner}.structure", self.structure, REWARD_STRUCTURES)
+        check_choice(f"{owner}.inputs", self.inputs, REWARD_INPUTS)
         if self.task_feature_transform is not None:
-            _check_choice(
-                owner, "task_feature_transform", self.task_feature_transform, FEATURE_TRANSFORMS
+            check_choice(
+                f"{owner}.task_feature_transform", self.task_feature_transform, FEATURE_TRANSFORMS
             )
         object.__setattr__(self, "net_arch", _layers(owner, "net_arch", self.net_arch))
         object.__setattr__(

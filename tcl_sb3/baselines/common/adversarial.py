@@ -20,7 +20,7 @@ import math
 import os
 import tempfile
 from collections.abc import Callable, Mapping, Sequence
-from typing import Any, ClassVar, Literal, TypeVar
+from typing import Any, ClassVar, TypeVar
 
 import gymnasium as gym
 import numpy as np
@@ -39,6 +39,7 @@ from tcl_sb3.baselines.common.demonstrations import (
     demonstration_arrays,
 )
 from tcl_sb3.common.checks import (
+    check_choice,
     check_int_sequence,
     check_optional_positive_ints,
     check_positive,
@@ -47,13 +48,13 @@ from tcl_sb3.common.checks import (
 from tcl_sb3.common.constraint import LearnedConstraint
 from tcl_sb3.common.envs import env_id_of
 from tcl_sb3.common.io import write_sb3_atomic
-from tcl_sb3.common.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
+from tcl_sb3.common.reward_nets import ACTIVATIONS, NET_INPUTS, MlpRewardNet, NetInputs, RewardNet
 from tcl_sb3.demonstrations import Demonstrations, resolve_demonstrations
 
 SelfAdversarial = TypeVar("SelfAdversarial", bound="AdversarialConstraintLearner")
 
-RewardInputs = Literal["state", "state_action"]
-REWARD_INPUTS: tuple[RewardInputs, ...] = ("state", "state_action")
+RewardInputs = NetInputs
+REWARD_INPUTS: tuple[RewardInputs, ...] = NET_INPUTS
 
 #: How to install the optional dependency.
 IMITATION_INSTALL = "pip install --no-deps imitation==1.0.1"
@@ -155,15 +156,8 @@ class AdversarialConstraintLearner:
         from tcl_sb3.baselines.common import imitation_trainers
 
         reward_inputs = self.default_reward_inputs if reward_inputs is None else reward_inputs
-        if reward_inputs not in REWARD_INPUTS:
-            raise ValueError(
-                f"Unknown `reward_inputs` {reward_inputs!r}; valid ones are {REWARD_INPUTS}."
-            )
-        if reward_activation not in ACTIVATIONS:
-            raise ValueError(
-                f"Unknown `reward_activation` {reward_activation!r}; valid ones are "
-                f"{sorted(ACTIVATIONS)}."
-            )
+        check_choice("reward_inputs", reward_inputs, REWARD_INPUTS)
+        check_choice("reward_activation", reward_activation, sorted(ACTIVATIONS))
         check_positive_ints(
             n_envs=n_envs,
             demo_batch_size=demo_batch_size,

@@ -24,7 +24,7 @@ from __future__ import annotations
 import copy
 import math
 from collections.abc import Callable, Sequence
-from typing import ClassVar, Literal
+from typing import ClassVar
 
 import numpy as np
 import torch as th
@@ -40,6 +40,7 @@ from tcl_sb3.baselines.common.demonstrations import (
     demonstration_arrays,
 )
 from tcl_sb3.common.checks import (
+    check_choice,
     check_finite,
     check_int_sequence,
     check_optional_positive_ints,
@@ -49,15 +50,15 @@ from tcl_sb3.common.checks import (
 from tcl_sb3.common.constraint import LearnedConstraint
 from tcl_sb3.common.costs import COST_KEY, TRUE_COST_KEY
 from tcl_sb3.common.envs import env_id_of
-from tcl_sb3.common.reward_nets import ACTIVATIONS, MlpRewardNet, RewardNet
+from tcl_sb3.common.reward_nets import ACTIVATIONS, NET_INPUTS, MlpRewardNet, NetInputs, RewardNet
 from tcl_sb3.demonstrations import Demonstrations, resolve_demonstrations
 from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
 from tcl_sb3.sac_lag.arguments import TargetNetworkKwargs
 from tcl_sb3.sac_lag.lagrangian import ConstraintSettingsKwargs
 from tcl_sb3.sac_lag.sac_lag import SACLag
 
-ConstraintInputs = Literal["state", "state_action"]
-CONSTRAINT_INPUTS: tuple[ConstraintInputs, ...] = ("state", "state_action")
+ConstraintInputs = NetInputs
+CONSTRAINT_INPUTS: tuple[ConstraintInputs, ...] = NET_INPUTS
 
 
 class ForwardStepKwargs(ConstraintSettingsKwargs, TargetNetworkKwargs, total=False):
@@ -206,16 +207,8 @@ class LearnedCostSACLag(SACLag):
             raise ValueError(
                 f"{self.method_name} trains a constrained policy: `cost_limit` must be a number."
             )
-        if constraint_inputs not in CONSTRAINT_INPUTS:
-            raise ValueError(
-                f"Unknown `constraint_inputs` {constraint_inputs!r}; valid ones are "
-                f"{CONSTRAINT_INPUTS}."
-            )
-        if constraint_activation not in ACTIVATIONS:
-            raise ValueError(
-                f"Unknown `constraint_activation` {constraint_activation!r}; valid ones are "
-                f"{sorted(ACTIVATIONS)}."
-            )
+        check_choice("constraint_inputs", constraint_inputs, CONSTRAINT_INPUTS)
+        check_choice("constraint_activation", constraint_activation, sorted(ACTIVATIONS))
         check_finite(cost_limit=cost_limit)
         check_positive_ints(
             constraint_update_interval=constraint_update_interval,
