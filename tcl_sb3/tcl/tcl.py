@@ -39,7 +39,6 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BasePolicy, ContinuousCritic
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback
-from stable_baselines3.common.utils import polyak_update
 from typing_extensions import Unpack
 
 import tcl_gym  # noqa: F401  (registers the TCL/ env ids, so TCL("MlpPolicy", "TCL/...") works)
@@ -54,8 +53,10 @@ from tcl_sb3.demonstrations import (
     resolve_demonstrations,
 )
 from tcl_sb3.sac_lag.arguments import TargetNetworkKwargs
-from tcl_sb3.sac_lag.base import SACBase
+from tcl_sb3.sac_lag.base import SACBase, _parameter_pairs, polyak_update_pairs
 from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
+from tcl_sb3.sac_lag.critics import EnsembleCritic
+from tcl_sb3.sac_lag.optim import FusedAdam
 from tcl_sb3.sac_lag.policies import MlpPolicy, SACLagPolicy
 from tcl_sb3.tcl import env_features
 from tcl_sb3.tcl.config import DecompositionConfig, RewardLearningConfig, as_config
@@ -136,8 +137,8 @@ class TCL(SACBase):
     reward_net: RewardNet
     task_reward_net: RewardNet
     residual_reward_net: MlpRewardNet | None
-    task_critic: ContinuousCritic
-    task_critic_target: ContinuousCritic
+    task_critic: EnsembleCritic | ContinuousCritic
+    task_critic_target: EnsembleCritic | ContinuousCritic
     reward_optimizer: th.optim.Optimizer
     decomposition_optimizer: th.optim.Optimizer
 
@@ -252,18 +253,23 @@ class TCL(SACBase):
         self.task_critic_target.load_state_dict(self.task_critic.state_dict())
         self.task_critic_target.set_training_mode(False)
 
-        self.reward_optimizer = th.optim.Adam(self.reward_net.parameters(), lr=config.lr)
-        self.decomposition_optimizer = th.optim.Adam(
+        # Adam with PyTorch's fused kernel (the per-tensor loop is CPU's default)
+        self.reward_optimizer = FusedAdam(self.reward_net.parameters(), lr=config.lr)
+        self.decomposition_optimizer = FusedAdam(
             [*self.task_critic.parameters(), *self.task_reward_net.parameters()],
             lr=self.decomposition.lr,
         )
+        self._task_critic_target_pairs = _parameter_pairs(self.task_critic, self.task_critic_target)
 
-    def _make_task_critic(self) -> ContinuousCritic:
+    def _make_task_critic(self) -> EnsembleCritic | ContinuousCritic:
+        """``Q_p``: one head of the policy's critic class (and features extractor kind)."""
         kwargs: dict[str, Any] = {**self.policy.critic_kwargs, "n_critics": 1}
         if self.decomposition.task_critic_net_arch is not None:
             kwargs["net_arch"] = list(self.decomposition.task_critic_net_arch)
         kwargs = self.policy._update_features_extractor(kwargs, None)
-        return ContinuousCritic(**kwargs).to(self.device)
+        critic = self.policy.critic_class(**kwargs).to(self.device)
+        assert isinstance(critic, EnsembleCritic | ContinuousCritic)
+        return critic
 
     def _setup_demonstrations(self) -> None:
         """``D_E``: the given demonstrations, or the ones shipped for the env id."""
@@ -563,7 +569,7 @@ class TCL(SACBase):
             DECOMPOSITION_MAX_GRAD_NORM,
         )
         self.decomposition_optimizer.step()
-        polyak_update(self.task_critic.parameters(), self.task_critic_target.parameters(), self.tau)
+        polyak_update_pairs(self._task_critic_target_pairs, self.tau)
         return info
 
     def dump_logs(self) -> None:
@@ -660,6 +666,7 @@ class TCL(SACBase):
             "task_critic_target",
             "reward_optimizer",
             "decomposition_optimizer",
+            "_task_critic_target_pairs",
             "_last_tcl_stats",
         ]
 
