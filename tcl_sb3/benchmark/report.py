@@ -31,7 +31,7 @@ import logging
 import math
 import os
 from collections import defaultdict
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
@@ -69,6 +69,32 @@ def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
     return lines
 
 
+def _rows_per_env_and_method(
+    results: Results, row: Callable[[str, str], list[str] | None]
+) -> list[list[str]]:
+    """``row(method, env_id)`` for each env and, within it, each method; ``None``: no row."""
+    return [
+        cells
+        for env_id in results.envs
+        for m in results.methods
+        if (cells := row(m, env_id)) is not None
+    ]
+
+
+def _per_method_table(
+    results: Results,
+    columns: Callable[[str], list[str]],
+    cells: Callable[[str, str], list[str]],
+) -> list[str]:
+    """One row per method; per env, the columns ``columns(env_id)`` of ``cells(m, env_id)``."""
+    header = ["Method", *(c for env_id in results.envs for c in columns(env_id))]
+    rows = [
+        [method_label(m), *(c for env_id in results.envs for c in cells(m, env_id))]
+        for m in results.methods
+    ]
+    return _table(header, rows)
+
+
 def summary_table(results: Results) -> list[str]:
     """One row per method: each env's task success, violation rate and seeds.
 
@@ -80,27 +106,28 @@ def summary_table(results: Results) -> list[str]:
         results: The results.
 
     Returns:
-        The markdown table's lines.
+        The markdown table's lines (TrayCarry's group has two more columns).
     """
-    header = ["Method"]
-    for env_id in results.envs:
+
+    def columns(env_id: str) -> list[str]:
         env = short_env(env_id)
-        if env_id == TRAY:
-            header += [f"{env} demo-like success", f"{env} random success"]
-        header += [f"{env} success", f"{env} violation", "seeds"]
-    rows = []
-    for m in results.methods:
-        row = [method_label(m)]
-        for env_id in results.envs:
-            if env_id == TRAY:
-                row += [condition_success(results, m, c, TRAY).text() for c in ("demo", "random")]
-            row += [
-                results.env_stat(m, env_id, "task_success_rate").text(),
-                results.env_stat(m, env_id, "violation_rate").text(digits=2),
-                str(len(results.select(m, env_id))),
-            ]
-        rows.append(row)
-    return _table(header, rows)
+        tray = [f"{env} demo-like success", f"{env} random success"] if env_id == TRAY else []
+        return [*tray, f"{env} success", f"{env} violation", "seeds"]
+
+    def cells(m: str, env_id: str) -> list[str]:
+        tray = (
+            [condition_success(results, m, c, TRAY).text() for c in ("demo", "random")]
+            if env_id == TRAY
+            else []
+        )
+        return [
+            *tray,
+            results.env_stat(m, env_id, "task_success_rate").text(),
+            results.env_stat(m, env_id, "violation_rate").text(digits=2),
+            str(len(results.select(m, env_id))),
+        ]
+
+    return _per_method_table(results, columns, cells)
 
 
 def tray_success_table(results: Results) -> list[str]:
@@ -170,26 +197,24 @@ def goal_violation_table(results: Results) -> list[str]:
         results: The results.
 
     Returns:
-        The markdown table's lines.
+        The markdown table's lines: a row per method, five columns per env.
     """
-    header = ["Method"]
-    for env_id in results.envs:
+
+    def columns(env_id: str) -> list[str]:
         env = short_env(env_id)
-        header += [f"{env} success", f"{env} goal", f"{env} violation", "seeds", "failed"]
-    rows = []
-    for m in results.methods:
-        row = [method_label(m)]
-        for env_id in results.envs:
-            # the seeds column tells a one-seed cell (no spread) from a spread of zero
-            row += [
-                results.env_stat(m, env_id, "task_success_rate").text(),
-                results.env_stat(m, env_id, "goal_completion_rate").text(),
-                results.env_stat(m, env_id, "violation_rate").text(digits=2),
-                str(len(results.select(m, env_id))),
-                str(results.n_failed(m, env_id)),
-            ]
-        rows.append(row)
-    return _table(header, rows)
+        return [f"{env} success", f"{env} goal", f"{env} violation", "seeds", "failed"]
+
+    def cells(m: str, env_id: str) -> list[str]:
+        # the seeds column tells a one-seed cell (no spread) from a spread of zero
+        return [
+            results.env_stat(m, env_id, "task_success_rate").text(),
+            results.env_stat(m, env_id, "goal_completion_rate").text(),
+            results.env_stat(m, env_id, "violation_rate").text(digits=2),
+            str(len(results.select(m, env_id))),
+            str(results.n_failed(m, env_id)),
+        ]
+
+    return _per_method_table(results, columns, cells)
 
 
 def _correlation_table(
@@ -265,27 +290,24 @@ def failure_table(results: Results) -> list[str]:
     Returns:
         The markdown table's lines (empty when no result has per-episode arrays).
     """
-    rows = []
-    for env_id in results.envs:
-        for m in results.methods:
-            counts = failure_split(results, m, env_id)
-            if counts is None:
-                continue
-            rows.append(
-                [
-                    short_env(env_id),
-                    method_label(m),
-                    str(len(counts.seeds)),
-                    str(counts.episodes),
-                    str(counts.failed),
-                    _share(counts, counts.timeouts),
-                    _share(counts, counts.violating),
-                ]
-            )
-    if not rows:
-        return []
+
+    def row(m: str, env_id: str) -> list[str] | None:
+        counts = failure_split(results, m, env_id)
+        if counts is None:
+            return None
+        return [
+            short_env(env_id),
+            method_label(m),
+            str(len(counts.seeds)),
+            str(counts.episodes),
+            str(counts.failed),
+            _share(counts, counts.timeouts),
+            _share(counts, counts.violating),
+        ]
+
+    rows = _rows_per_env_and_method(results, row)
     header = ["Env", "Method", "seeds", "episodes", "failed", "timeouts", "violating"]
-    return _table(header, rows)
+    return _table(header, rows) if rows else []
 
 
 def scenario_table(results: Results) -> list[str]:
@@ -295,29 +317,35 @@ def scenario_table(results: Results) -> list[str]:
         results: The results.
 
     Returns:
-        The markdown table's lines.
+        The markdown table's lines, scenarios in the order of each env's.
     """
+
+    def row(m: str, env_id: str, name: str) -> list[str] | None:
+        stats = [results.scenario_stat(m, env_id, name, key) for key, _ in METRICS]
+        if stats[0].n == 0:
+            return None
+        return [
+            method_label(m),
+            short_env(env_id),
+            name,
+            str(stats[0].n),
+            stats[0].text(),
+            stats[1].text(),
+            stats[2].text(digits=2),
+            stats[3].text(),
+        ]
+
     header = ["Method", "Env", "Scenario", "seeds", "success", "goal", "violation", "ep. violating"]
-    rows = []
-    for env_id in results.envs:
-        for name in results.scenarios(env_id):
-            for m in results.methods:
-                stats = [results.scenario_stat(m, env_id, name, key) for key, _ in METRICS]
-                if stats[0].n == 0:
-                    continue
-                rows.append(
-                    [
-                        method_label(m),
-                        short_env(env_id),
-                        name,
-                        str(stats[0].n),
-                        stats[0].text(),
-                        stats[1].text(),
-                        stats[2].text(digits=2),
-                        stats[3].text(),
-                    ]
-                )
-    return _table(header, rows)
+    return _table(
+        header,
+        [
+            cells
+            for env_id in results.envs
+            for name in results.scenarios(env_id)
+            for m in results.methods
+            if (cells := row(m, env_id, name)) is not None
+        ],
+    )
 
 
 def runs_table(results: Results) -> list[str]:
@@ -327,26 +355,23 @@ def runs_table(results: Results) -> list[str]:
         results: The results.
 
     Returns:
-        The markdown table's lines.
+        The markdown table's lines, one per env and method that ran.
     """
+
+    def row(m: str, env_id: str) -> list[str] | None:
+        if not any(r["method"] == m and r["env_id"] == env_id for r in results.all):
+            return None
+        clock = Stat.of(r.get("wall_clock_s") for r in results.select(m, env_id))
+        return [
+            method_label(m),
+            short_env(env_id),
+            str(len(results.select(m, env_id))),
+            str(results.n_failed(m, env_id)),
+            clock.text(False, 1),
+        ]
+
     header = ["Method", "Env", "succeeded", "failed", "wall-clock per run (s)"]
-    rows = []
-    for env_id in results.envs:
-        for m in results.methods:
-            runs = [r for r in results.all if r["method"] == m and r["env_id"] == env_id]
-            if not runs:
-                continue
-            clock = Stat.of(r.get("wall_clock_s") for r in results.select(m, env_id))
-            rows.append(
-                [
-                    method_label(m),
-                    short_env(env_id),
-                    str(len(results.select(m, env_id))),
-                    str(results.n_failed(m, env_id)),
-                    clock.text(False, 1),
-                ]
-            )
-    return _table(header, rows)
+    return _table(header, _rows_per_env_and_method(results, row))
 
 
 def hardware_lines(results: Iterable[Mapping[str, Any]]) -> list[str]:
