@@ -8,7 +8,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 import torch as th
-from stable_baselines3.common.callbacks import BaseCallback
+from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import VecEnv
 
@@ -47,6 +47,40 @@ class RecordLambda(BaseCallback):
         assert isinstance(self.model, LagrangianMixin)
         self.lambdas.append(self.model.lagrange_multiplier)
         return True
+
+
+def learn_with_callbacks(
+    learner: Any,
+    env: VecEnv,
+    eval_env: VecEnv,
+    tmp_path: Path,
+    *,
+    save_replay_buffer: bool = False,
+    log_interval: int = 4,
+    **kwargs: Any,
+) -> tuple[Any, EvalCallback, RecordLambda]:
+    """200 steps of ``learner`` (cost limit 0.1, lambda's lr 0.1) with SB3's callbacks.
+
+    An eval callback (2 episodes every 50 steps), a checkpoint every 60 steps in
+    ``tmp_path / "ckpt"``, a :class:`RecordLambda`, a progress bar, and tensorboard in
+    ``tmp_path / "tb"``. Returns the model, the eval callback and the recorder.
+    """
+    eval_callback = EvalCallback(eval_env, n_eval_episodes=2, eval_freq=50, warn=False)
+    checkpoint = CheckpointCallback(
+        save_freq=60, save_path=str(tmp_path / "ckpt"), save_replay_buffer=save_replay_buffer
+    )
+    record = RecordLambda()
+    model = learner(
+        "MlpPolicy",
+        env,
+        cost_limit=0.1,
+        lagrange_lr=0.1,
+        tensorboard_log=str(tmp_path / "tb"),
+        **kwargs,
+    )
+    callbacks = [eval_callback, checkpoint, record]
+    model.learn(200, callback=callbacks, progress_bar=True, log_interval=log_interval)
+    return model, eval_callback, record
 
 
 def assert_same_predictions(model: Any, loaded: Any) -> None:

@@ -15,7 +15,6 @@ import numpy as np
 import pytest
 import torch as th
 from sb3_contrib.common.utils import quantile_huber_loss
-from stable_baselines3.common.callbacks import CheckpointCallback, EvalCallback
 
 from tcl_sb3 import CrossQLag, SACLag, TQCLag
 from tcl_sb3.common.envs import ActionThresholdEnv
@@ -23,9 +22,9 @@ from tcl_sb3.common.envs import ActionThresholdEnv
 from .helpers import (
     FAST_SACLAG,
     TINY_SACLAG,
-    RecordLambda,
     assert_same_predictions,
     assert_same_state_dicts,
+    learn_with_callbacks,
     make_toy,
     tensorboard_scalars,
 )
@@ -45,18 +44,9 @@ def tiny(learner: Learner, **kwargs: Any) -> dict[str, Any]:
 
 @pytest.mark.parametrize("learner", LEARNERS)
 def test_vec_env_callbacks_progress_bar_tensorboard(learner: Learner, tmp_path: Path) -> None:
-    eval_callback = EvalCallback(make_toy(), n_eval_episodes=2, eval_freq=50, warn=False)
-    checkpoint = CheckpointCallback(save_freq=60, save_path=str(tmp_path / "ckpt"))
-    record = RecordLambda()
-    model = learner(
-        "MlpPolicy",
-        make_toy(n_envs=2),
-        cost_limit=0.1,
-        lagrange_lr=0.1,
-        tensorboard_log=str(tmp_path / "tb"),
-        **tiny(learner),
+    model, eval_callback, record = learn_with_callbacks(
+        learner, make_toy(n_envs=2), make_toy(), tmp_path, **tiny(learner)
     )
-    model.learn(200, callback=[eval_callback, checkpoint, record], progress_bar=True)
 
     assert model.num_timesteps == 200
     assert len(record.lambdas) == 100  # one call per vectorised step

@@ -17,7 +17,7 @@ import torch as th
 from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3 import SAC
 from stable_baselines3.common.buffers import ReplayBuffer
-from stable_baselines3.common.callbacks import BaseCallback, CheckpointCallback, EvalCallback
+from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.env_checker import check_env
 from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.policies import ContinuousCritic
@@ -29,7 +29,7 @@ from tcl_sb3.common.envs import ActionThresholdEnv, CostWrapper
 from tcl_sb3.sac_lag import CostReplayBufferSamples, SACLagPolicy
 from tcl_sb3.sac_lag.sac_lag import twin_critic_loss
 
-from .helpers import TINY_SACLAG, RecordLambda, tensorboard_scalars
+from .helpers import TINY_SACLAG, RecordLambda, learn_with_callbacks, tensorboard_scalars
 
 TINY: dict[str, Any] = {**TINY_SACLAG, "seed": 0}
 
@@ -72,21 +72,15 @@ def test_toy_env_passes_checks() -> None:
 
 
 def test_vec_env_callbacks_progress_bar_tensorboard(tmp_path: Any) -> None:
-    eval_callback = EvalCallback(make_toy(), n_eval_episodes=2, eval_freq=50, warn=False)
-    checkpoint = CheckpointCallback(
-        save_freq=60, save_path=str(tmp_path / "ckpt"), save_replay_buffer=True
-    )
-    record = RecordLambda()
-    model = SACLag(
-        "MlpPolicy",
+    model, eval_callback, record = learn_with_callbacks(
+        SACLag,
         make_toy(n_envs=2),
-        cost_limit=0.1,
-        lagrange_lr=0.1,
-        tensorboard_log=str(tmp_path / "tb"),
+        make_toy(),
+        tmp_path,
+        save_replay_buffer=True,
+        log_interval=1,
         **TINY,
     )
-    callbacks = [eval_callback, checkpoint, record]
-    model.learn(200, callback=callbacks, progress_bar=True, log_interval=1)
 
     assert model.num_timesteps == 200
     assert len(record.lambdas) == 100  # one call per vectorised step
