@@ -60,7 +60,8 @@ def _angles(obs: NDArray[np.float64], offset: int) -> NDArray[np.float64]:
 class TrayCarryTask:
     """The tray task's batched ground-truth functions (2D and Panda envs).
 
-    Both envs observe the same 15 quantities, so they share ``r_E``, ``c_E`` and ``d``.
+    Both envs observe the same 15 quantities, so they share ``r_E``, ``c_E`` and ``d``, the
+    task and constraint feature indices and the bounds of the velocity entries.
     Needs ``goal_tolerance``, ``tilt_limit`` (rad) and ``tray_width`` on the env, and for
     :meth:`_draw_start_goal` the start-goal settings and ``np_random``.
     """
@@ -71,6 +72,17 @@ class TrayCarryTask:
     start_goal: str
     demo_start: float
     demo_goal: float
+
+    #: Observation indices of the task features ``[x_tray, x_goal]`` (the paper's two).
+    task_feature_indices: ClassVar[tuple[int, ...]] = (0, 14)
+    #: The constraint's inputs, the feature the paper's angle constraint is defined on: the
+    #: object's angle (``sin``/``cos`` of ``theta_obj`` and ``2 theta_obj``). Read by FC;
+    #: TCL reads them only when passed as ``constraint_obs_indices``.
+    constraint_feature_indices: ClassVar[tuple[int, ...]] = (10, 11, 12, 13)
+
+    #: Bounds of the observation's velocity entries (m/s and rad/s).
+    max_speed: float = 5.0
+    max_angular_speed: float = 50.0
 
     scripted_expert: ClassVar[str | None] = "tcl_gym.experts.tray_carry:TrayCarryExpert"
     greedy_policy: ClassVar[str | None] = "tcl_gym.experts.tray_carry:TrayCarryGreedy"
@@ -441,12 +453,6 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
       exactly (after ``reset(seed=)`` and mid-episode).
     """
 
-    #: Observation indices of the task features ``[x_tray, x_goal]`` (the paper's two).
-    task_feature_indices: ClassVar[tuple[int, ...]] = (0, 14)
-    #: The constraint's inputs, the feature the paper's angle constraint is defined on: the
-    #: object's angle (``sin``/``cos`` of ``theta_obj`` and ``2 theta_obj``). Read by FC;
-    #: TCL reads them only when passed as ``constraint_obs_indices``.
-    constraint_feature_indices: ClassVar[tuple[int, ...]] = (10, 11, 12, 13)
     #: Left-right mirror (``x -> -x``, angles ``theta -> -theta``): positions, velocities,
     #: angular velocities, ``sin`` terms and both actions change sign, ``cos`` terms do not.
     #: Exact for a mirror-symmetric object (see :meth:`mirror`).
@@ -469,10 +475,6 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
         "L-demo": {"object": "L"},
         "L-random": {"object": "L", "start_goal": "random"},
     }
-
-    #: Bounds of the observation's velocity entries (m/s and rad/s).
-    max_speed: float = 5.0
-    max_angular_speed: float = 50.0
 
     def __init__(
         self,

@@ -206,13 +206,6 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
       exactly (after ``reset(seed=)`` and mid-episode).
     """
 
-    #: Observation indices of the task features ``[x_tray, x_goal]`` (the paper's two).
-    task_feature_indices: ClassVar[tuple[int, ...]] = (0, 14)
-    #: The constraint's inputs, the feature the paper's angle constraint is defined on: the
-    #: object's angle (``sin``/``cos`` of ``theta_obj`` and ``2 theta_obj``). Read by FC;
-    #: TCL reads them only when passed as ``constraint_obs_indices``.
-    constraint_feature_indices: ClassVar[tuple[int, ...]] = (10, 11, 12, 13)
-
     scripted_expert: ClassVar[str | None] = "tcl_gym.experts.panda_tray_carry:PandaTrayCarryExpert"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "random": {},
@@ -220,10 +213,6 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
         "T-random": {"object": "T"},
         "T-demo": {"object": "T", "start_goal": "demo"},
     }
-
-    #: Bounds of the observation's velocity entries (m/s and rad/s).
-    max_speed: float = 5.0
-    max_angular_speed: float = 50.0
 
     #: Where the rail's centre lies (world frame, m) and the tool frame's offset from the
     #: flange (flange frame: ``x`` forward along the bracket, ``z`` out of the flange).
