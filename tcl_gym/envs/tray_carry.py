@@ -102,8 +102,6 @@ class TrayCarryTask:
     tilt_limit_deg: float
     workspace: float
     position_bound: float
-    max_speed: float
-    max_angular_speed: float
     _obs_low: NDArray[np.float64]
     _obs_high: NDArray[np.float64]
     _fallen_x: float | None
