@@ -12,7 +12,6 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, Flatten
 from stable_baselines3.common.type_aliases import Schedule
 from torch import nn
 
-from tcl_sb3.common.checks import is_integer
 from tcl_sb3.sac_lag.policies import CostCriticsMixin
 
 
@@ -80,11 +79,9 @@ class CrossQLagPolicy(CostCriticsMixin, CrossQPolicy):
         share_features_extractor: bool = False,
         n_cost_critics: int = 2,
     ) -> None:
-        if not (is_integer(n_cost_critics) and n_cost_critics >= 0):
-            raise ValueError(f"`n_cost_critics` must be an integer >= 0, got {n_cost_critics!r}.")
         if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
             optimizer_kwargs = {"betas": (0.5, 0.999), "fused": True}
-        self.n_cost_critics = n_cost_critics  # read by _build
+        self._set_n_cost_critics(n_cost_critics)  # read by _build
         super().__init__(
             observation_space,
             action_space,
@@ -107,18 +104,6 @@ class CrossQLagPolicy(CostCriticsMixin, CrossQPolicy):
             n_critics=n_critics,
             share_features_extractor=share_features_extractor,
         )
-
-    def _build(self, lr_schedule: Schedule) -> None:
-        super()._build(lr_schedule)
-        self._build_cost_critics(lr_schedule)
-
-    def _get_constructor_parameters(self) -> dict[str, Any]:
-        data = super()._get_constructor_parameters()
-        data.update(
-            n_cost_critics=self.n_cost_critics,
-            share_features_extractor=self.share_features_extractor,
-        )
-        return data
 
 
 MlpPolicy = CrossQLagPolicy

@@ -45,6 +45,30 @@ class CostCriticsMixin(BasePolicy):
     cost_critic: Any
     cost_critic_target: Any
 
+    def _set_n_cost_critics(self, n_cost_critics: int) -> None:
+        """Check and keep ``n_cost_critics`` before the policy's ``__init__`` (``_build`` reads it).
+
+        Raises:
+            ValueError: If it is not an integer >= 0.
+        """
+        if not (is_integer(n_cost_critics) and n_cost_critics >= 0):
+            raise ValueError(f"`n_cost_critics` must be an integer >= 0, got {n_cost_critics!r}.")
+        self.n_cost_critics = int(n_cost_critics)
+
+    def _build(self, lr_schedule: Schedule) -> None:
+        """The policy's networks (its own ``_build``), then the cost critics."""
+        # The policy class this is mixed into (SACPolicy, TQCPolicy, CrossQPolicy) builds first
+        super()._build(lr_schedule)  # type: ignore[misc]
+        self._build_cost_critics(lr_schedule)
+
+    def _get_constructor_parameters(self) -> dict[str, Any]:
+        data = super()._get_constructor_parameters()
+        data.update(
+            n_cost_critics=self.n_cost_critics,
+            share_features_extractor=self.share_features_extractor,
+        )
+        return data
+
     def _build_cost_critics(self, lr_schedule: Schedule) -> None:
         """Build ``cost_critic``, its optimiser and ``cost_critic_target`` (or ``None``)."""
         self._training_mode_modules: tuple[nn.Module, ...] | None = None
@@ -207,8 +231,7 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
         critic_class: type[BaseModel] = EnsembleCritic,
         actor_class: type[Actor] = SquashedGaussianActor,
     ) -> None:
-        if not (is_integer(n_cost_critics) and n_cost_critics >= 0):
-            raise ValueError(f"`n_cost_critics` must be an integer >= 0, got {n_cost_critics!r}.")
+        self._set_n_cost_critics(n_cost_critics)
         if not (isinstance(critic_class, type) and issubclass(critic_class, BaseModel)):
             raise ValueError(
                 "`critic_class` must be a critic class (EnsembleCritic, SB3's "
@@ -225,7 +248,6 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
             # The kernel of FusedAdam, through Adam's own step
             optimizer_kwargs = {"fused": True}
         # Read by _build, which SACPolicy.__init__ calls
-        self.n_cost_critics = n_cost_critics
         super().__init__(
             observation_space,
             action_space,
@@ -244,10 +266,6 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
             n_critics=n_critics,
             share_features_extractor=share_features_extractor,
         )
-
-    def _build(self, lr_schedule: Schedule) -> None:
-        super()._build(lr_schedule)
-        self._build_cost_critics(lr_schedule)
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:
         """Create the actor (an :attr:`actor_class`) with the policy's actor settings.
@@ -278,12 +296,7 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
 
     def _get_constructor_parameters(self) -> dict[str, Any]:
         data = super()._get_constructor_parameters()
-        data.update(
-            n_cost_critics=self.n_cost_critics,
-            share_features_extractor=self.share_features_extractor,
-            critic_class=self.critic_class,
-            actor_class=self.actor_class,
-        )
+        data.update(critic_class=self.critic_class, actor_class=self.actor_class)
         return data
 
 
