@@ -40,11 +40,30 @@ from pathlib import Path
 from typing import Any
 
 #: The learners on offer (module, class): the constrained off-policy learners of tcl_sb3.
+#: ``SACLag-SB3`` is SACLag with SB3's own modules (actor, critics, Adam), the same functions
+#: as SACLag's lean defaults.
 LEARNERS = {
     "SACLag": ("tcl_sb3.sac_lag", "SACLag"),
+    "SACLag-SB3": ("tcl_sb3.sac_lag", "SACLag"),
     "TQCLag": ("tcl_sb3.tqc_lag", "TQCLag"),
     "CrossQLag": ("tcl_sb3.crossq_lag", "CrossQLag"),
 }
+
+
+def sb3_modules() -> dict[str, Any]:
+    """The policy arguments of ``SACLag-SB3``: SB3's SAC actor, critics and Adam."""
+    import torch as th
+    from stable_baselines3.common.policies import ContinuousCritic
+    from stable_baselines3.sac.policies import Actor
+
+    return {
+        "actor_class": Actor,
+        "critic_class": ContinuousCritic,
+        "optimizer_class": th.optim.Adam,
+        "optimizer_kwargs": {"fused": True},
+    }
+
+
 ENVS = ("TCL/TrayCarry-v0", "TCL/WallFollow-v0", "TCL/Wipe-v0")
 EVAL_SEED = 10_000
 SUCCESS_TARGET, VIOLATION_TARGET = 0.95, 0.005
@@ -110,6 +129,8 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
     )
     if demos is not None:
         kwargs["demonstration_ratio"] = FULL.transfer_demonstration_ratio
+    if job["learner"] == "SACLag-SB3":
+        kwargs["policy_kwargs"] = {**kwargs.get("policy_kwargs", {}), **sb3_modules()}
     start = time.perf_counter()
     model = learner_class(
         "MlpPolicy",
