@@ -92,11 +92,13 @@ def test_a_resumed_benchmark_skips_the_packed_jobs(tmp_path: Path) -> None:
     "content, message",
     [
         (b"not gzip", "not a readable results pack"),
-        (gzip.compress(b'{"format": "other"}\n'), "line 1 is not a benchmark result"),
-        (gzip.compress(b'{"format": "tcl_sb3.benchmark.result",\n'), "line 1 is not JSON"),
-        (gzip.compress(b"[" * 100 + b"]" * 100 + b"\n"), "MAX_JSON_DEPTH"),
-        (gzip.compress(b'{"a": NaN}\n'), "not JSON"),
+        (gzip.compress(b'{"format": "other"}\n', mtime=0), "line 1 is not a benchmark result"),
+        (gzip.compress(b'{"format": "tcl_sb3.benchmark.result",\n', mtime=0), "line 1 is not JSON"),
+        (gzip.compress(b"[" * 100 + b"]" * 100 + b"\n", mtime=0), "MAX_JSON_DEPTH"),
+        (gzip.compress(b'{"a": NaN}\n', mtime=0), "not JSON"),
     ],
+    # Named ids: the contents' gzip headers would otherwise differ between xdist workers
+    ids=["not-gzip", "other-format", "truncated-json", "too-deep", "nan"],
 )
 def test_an_unreadable_pack_is_a_value_error_naming_it(
     tmp_path: Path, content: bytes, message: str
