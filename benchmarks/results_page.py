@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from tcl_sb3.benchmark.learning_curves import first_checkpoint_reaching, summarise_curves
 from tcl_sb3.benchmark.protocol import TRUE_COST
 from tcl_sb3.benchmark.report import (
     Results,
@@ -76,6 +77,18 @@ FOLDERS: dict[str, dict[str, Any]] = {
         "title": "Environment speed: steps/s of the 2D envs",
         "commands": [
             "python benchmarks/speed.py envs --steps 10000 --out benchmarks/results/speed/envs.json"
+        ],
+        "commit": "the record's",
+    },
+    "sample_efficiency": {
+        "title": "Sample efficiency of the constrained learners on the true cost",
+        "commands": [
+            "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
+            "--learners SACLag --seeds 0 1 2 --steps 50000 --eval-every 5000 --episodes 100",
+            "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
+            "--learners SACLag-SB3 --envs TCL/Wipe-v0 --seeds 0 1",
+            "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
+            "--report --figure docs/img/sample_efficiency.png",
         ],
         "commit": "the record's",
     },
@@ -427,6 +440,95 @@ def speed_block() -> list[str]:
     ]
 
 
+SUCCESS_TARGET, VIOLATION_TARGET = 0.95, 0.005
+
+
+def sample_efficiency_block() -> list[str]:
+    folder = RESULTS / "sample_efficiency"
+    record = _load(folder / "record.json")
+    rows = [json.loads(line) for line in (folder / "curves.jsonl").read_text().splitlines()]
+    summary = summarise_curves(rows)
+    learners = sorted({learner for _, learner in summary})
+    table = [
+        "| env | learner | seeds | "
+        + " | ".join(f"{p.steps / 1000:g}k" for p in next(iter(summary.values())))
+        + " | first at >= 95% / <= 0.5% |",
+    ]
+    table.append("|" + "---|" * (len(next(iter(summary.values()))) + 4))
+    for (env_id, learner), points in summary.items():
+        first = first_checkpoint_reaching(points, SUCCESS_TARGET, VIOLATION_TARGET)
+        cells = [
+            f"{100 * p.success:.1f} ({100 * p.success_range[0]:.0f}-"
+            f"{100 * p.success_range[1]:.0f}) / {100 * p.violation:.2f}"
+            for p in points
+        ]
+        table.append(
+            f"| {short_env(env_id)} | {learner} | {points[-1].seeds} | "
+            + " | ".join(cells)
+            + f" | {'not reached' if first is None else f'{first.steps:,}'} |"
+        )
+    scenarios = {r["env_id"]: set() for r in rows}
+    for r in rows:
+        scenarios[r["env_id"]].add(r["scenario"])
+    return [
+        "## Sample efficiency of the constrained learner",
+        "",
+        f"{', '.join(learners)} trained on each env's **true** cost (the upper bound of any "
+        "learned constraint; SACLag-SB3 is SACLag with SB3's own actor, critics and Adam, "
+        "the same functions as SACLag's lean modules) in its test scenarios ("
+        + "; ".join(f"{short_env(e)}: {', '.join(sorted(n))}" for e, n in scenarios.items())
+        + "), with the transfer's settings: [64, 64] networks, batch 256, per-step cost "
+        "limit 0, the PID multiplier, the shipped demonstrations in a quarter of each "
+        "minibatch. Every 5,000 env steps: 100 evaluation episodes per scenario. Each cell: "
+        "task success in % (the range over seeds) / violating steps in %, the mean over "
+        "seeds of each seed's mean over the env's scenarios.",
+        "",
+        *_commands(FOLDERS["sample_efficiency"]["commands"]),
+        "",
+        *table,
+        "",
+        "![Task success and violating steps against env steps](img/sample_efficiency.png)",
+        "",
+        f"Hardware and software: {record['cpu']} (family "
+        f"{record['cpu_signature'].get('family')}, model {record['cpu_signature'].get('model')}, "
+        f"torch {record['cpu_signature'].get('torch_capability')}), 2 worker processes, one "
+        f"torch thread each; commit {record['commit']}.",
+        "",
+    ]
+
+
+def learner_speed_block() -> list[str]:
+    record = _load(RESULTS / "speed" / "learners.json")
+    rows = []
+    for learner, speeds in record["speeds"].items():
+        ratios = record["ratios_to_sac"][learner]
+        rows.append(
+            f"| {learner} | {sorted(speeds)[len(speeds) // 2]:.1f} "
+            f"({', '.join(f'{v:.1f}' for v in speeds)}) | "
+            f"{', '.join(f'{v:.1f}' for v in record['paired_sac_speeds'][learner])} | "
+            f"**{sorted(ratios)[len(ratios) // 2]:.2f}** "
+            f"({', '.join(f'{v:.2f}' for v in ratios)}) |"
+        )
+    return [
+        "## Learner speed",
+        "",
+        "Env steps/s of each constrained learner next to SB3's SAC on `TCL/WallFollow-v0`, "
+        "the same [64, 64] networks, batch 256, one gradient step per env step, one torch "
+        "thread; each learner's ratio is to a SAC run beside it (`docs/algorithms/sac_lag.md`, "
+        "Speed).",
+        "",
+        *_commands([record["command"]]),
+        "",
+        "| learner | steps/s, median (per repeat) | its SAC runs (steps/s) "
+        "| / SAC, median (per repeat) |",
+        "|---|---|---|---|",
+        *rows,
+        "",
+        f"Hardware and software: {speed_hardware(record)}.",
+        "",
+    ]
+
+
 def page() -> str:
     lines = [
         "# Results",
@@ -441,6 +543,8 @@ def page() -> str:
         *bench_full_block(),
         *true_cost_100k_block(),
         *tcl_demo_block(),
+        *sample_efficiency_block(),
+        *learner_speed_block(),
         *speed_block(),
     ]
     while lines[-1] == "":
@@ -465,6 +569,19 @@ def readme(name: str) -> str:
             "A command of a script no longer in `benchmarks/` runs at its commit "
             "(`git show COMMIT:benchmarks/SCRIPT`). CONSTRAINT is the `constraint.npz` that "
             "`tcl demo --seed S` writes. Hardware: " + TCL_DEMO_HARDWARE + ".",
+        ]
+    elif name == "sample_efficiency":
+        record = _load(folder / "record.json")
+        lines += [
+            f"Code: commit {record['commit']}.",
+            "",
+            f"Hardware: {record['cpu']} (family {record['cpu_signature'].get('family')}, model "
+            f"{record['cpu_signature'].get('model')}, torch "
+            f"{record['cpu_signature'].get('torch_capability')}); 2 worker processes, one torch "
+            "thread each.",
+            "",
+            "`curves.jsonl` holds one record per (learner, env, scenario, seed) with its "
+            "learning curve; `record.json` the command, commit and hardware.",
         ]
     elif name == "speed":
         record = _load(folder / "envs.json")
