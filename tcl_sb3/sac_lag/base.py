@@ -36,7 +36,7 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.noise import ActionNoise
-from stable_baselines3.common.policies import BasePolicy, ContinuousCritic
+from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import polyak_update, safe_mean
 from stable_baselines3.sac import SAC
@@ -89,7 +89,7 @@ def min_over_heads(q_values: QValues) -> th.Tensor:
 
 
 def twin_critic_loss(
-    critic: ContinuousCritic, observations: th.Tensor, actions: th.Tensor, target: th.Tensor
+    critic: th.nn.Module, observations: th.Tensor, actions: th.Tensor, target: th.Tensor
 ) -> th.Tensor:
     """:func:`twin_td_loss` of ``critic``'s heads at ``(observations, actions)``.
 

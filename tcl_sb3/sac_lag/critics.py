@@ -164,8 +164,9 @@ class EnsembleCritic(BaseModel):
             converted[bias_name] = th.stack(
                 [state_dict[f"{head}.bias"].reshape(1, -1) for head in heads]
             )
+        own = self.state_dict()
         for key, value in converted.items():
-            expected = self.state_dict()[key].shape
+            expected = own[key].shape
             if value.shape != expected:
                 raise ValueError(f"{key}: shape {tuple(value.shape)}, expected {tuple(expected)}.")
         self.load_state_dict(converted)
