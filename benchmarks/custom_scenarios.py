@@ -21,8 +21,6 @@ Usage::
 from __future__ import annotations
 
 import argparse
-import json
-import multiprocessing
 import statistics
 import sys
 import time
@@ -32,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from tcl_sb3.benchmark.jsonl_jobs import read_jsonl, run_jobs
 from tcl_sb3.tcl.tcl import DEFAULT_LEARN_TIMESTEPS
 
 
@@ -131,19 +130,12 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
     return {**job, "scenarios": scenarios, "wall_s": time.perf_counter() - start}
 
 
-def load(path: Path) -> list[dict[str, Any]]:
-    """The records of ``OUT/results.jsonl`` (none if it does not exist)."""
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-
-
 def run(args: argparse.Namespace) -> None:
     """Run the jobs not in ``OUT/results.jsonl`` yet, appending each result."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     results = out / "results.jsonl"
-    done = {(r["env_id"], r["seed"]) for r in load(results)}
+    done = {(r["env_id"], r["seed"]) for r in read_jsonl(results)}
     jobs = [
         {
             "env_id": env_id,
@@ -157,17 +149,13 @@ def run(args: argparse.Namespace) -> None:
         if (env_id, seed) not in done
     ]
     print(f"{len(jobs)} jobs to run ({len(done)} done) with {args.workers} workers", flush=True)
-    context = multiprocessing.get_context("spawn")
-    with context.Pool(args.workers, maxtasksperchild=1) as pool:
-        for result in pool.imap_unordered(run_job, jobs):
-            with results.open("a") as f:
-                f.write(json.dumps(result) + "\n")
-            print(f"{result['env_id']} seed {result['seed']}: {result['wall_s']:.0f} s", flush=True)
+    for result in run_jobs(run_job, jobs, results, args.workers):
+        print(f"{result['env_id']} seed {result['seed']}: {result['wall_s']:.0f} s", flush=True)
 
 
 def report(args: argparse.Namespace) -> None:
     """Print task success and violating steps per scenario, over the seeds."""
-    rows = load(Path(args.out) / "results.jsonl")
+    rows = read_jsonl(Path(args.out) / "results.jsonl")
     if not rows:
         sys.exit(f"error: no results in {args.out}/results.jsonl")
     print("| env | scenario | seeds | success % (per seed) | violating steps % (per seed) |")

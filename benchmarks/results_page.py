@@ -26,6 +26,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+from tcl_sb3.benchmark.jsonl_jobs import read_jsonl
 from tcl_sb3.benchmark.learning_curves import first_checkpoint_reaching, summarise_curves
 from tcl_sb3.benchmark.protocol import TRUE_COST
 from tcl_sb3.benchmark.report import (
@@ -446,7 +447,7 @@ SUCCESS_TARGET, VIOLATION_TARGET = 0.95, 0.005
 def sample_efficiency_block() -> list[str]:
     folder = RESULTS / "sample_efficiency"
     record = _load(folder / "record.json")
-    rows = [json.loads(line) for line in (folder / "curves.jsonl").read_text().splitlines()]
+    rows = read_jsonl(folder / "curves.jsonl")
     summary = summarise_curves(rows)
     learners = sorted({learner for _, learner in summary})
     table = [

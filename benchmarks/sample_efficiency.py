@@ -32,12 +32,13 @@ from __future__ import annotations
 
 import argparse
 import json
-import multiprocessing
 import sys
 import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
+
+from tcl_sb3.benchmark.jsonl_jobs import read_jsonl, run_jobs
 
 #: The learners on offer (module, class): the constrained off-policy learners of tcl_sb3.
 #: ``SACLag-SB3`` is SACLag with SB3's own modules (actor, critics, Adam), the same functions
@@ -170,12 +171,6 @@ def write_record(path: Path, argv: Sequence[str]) -> None:
     )
 
 
-def load(path: Path) -> list[dict[str, Any]]:
-    if not path.exists():
-        return []
-    return [json.loads(line) for line in path.read_text().splitlines() if line.strip()]
-
-
 def run(args: argparse.Namespace) -> None:
     import tcl_gym
     from tcl_sb3.benchmark.protocol import EnvProtocol
@@ -185,7 +180,7 @@ def run(args: argparse.Namespace) -> None:
     out.mkdir(parents=True, exist_ok=True)
     write_record(out / "record.json", argv=sys.argv[1:])
     results = out / "curves.jsonl"
-    done = {job_key(r) for r in load(results)}
+    done = {job_key(r) for r in read_jsonl(results)}
     jobs = [
         {
             "learner": learner,
@@ -203,23 +198,19 @@ def run(args: argparse.Namespace) -> None:
     ]
     jobs = [job for job in jobs if job_key(job) not in done]
     print(f"{len(jobs)} jobs to run ({len(done)} done) with {args.workers} workers", flush=True)
-    context = multiprocessing.get_context("spawn")
-    with context.Pool(args.workers, maxtasksperchild=1) as pool:
-        for result in pool.imap_unordered(run_job, jobs):
-            with results.open("a") as f:
-                f.write(json.dumps(result) + "\n")
-            last = result["curve"][-1] if result["curve"] else {}
-            print(
-                f"{job_key(result)}: success {last.get('task_success_rate')}, "
-                f"violating steps {last.get('violation_rate')}, {result['wall_s']:.0f} s",
-                flush=True,
-            )
+    for result in run_jobs(run_job, jobs, results, args.workers):
+        last = result["curve"][-1] if result["curve"] else {}
+        print(
+            f"{job_key(result)}: success {last.get('task_success_rate')}, "
+            f"violating steps {last.get('violation_rate')}, {result['wall_s']:.0f} s",
+            flush=True,
+        )
 
 
 def report(args: argparse.Namespace) -> None:
     from tcl_sb3.benchmark.learning_curves import first_checkpoint_reaching, summarise_curves
 
-    summary = summarise_curves(load(Path(args.out) / "curves.jsonl"))
+    summary = summarise_curves(read_jsonl(Path(args.out) / "curves.jsonl"))
     if not summary:
         sys.exit(f"error: no results in {args.out}/curves.jsonl")
     print(
