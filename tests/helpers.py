@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +31,15 @@ FAST_SACLAG: dict[str, Any] = dict(
     policy_kwargs=dict(net_arch=[16, 16]),
     seed=0,
 )
+
+
+def run_python(
+    code: str, *, check: bool, timeout: float | None = None
+) -> subprocess.CompletedProcess[str]:
+    """``code`` run by a fresh interpreter (``python -c``), its output captured as text."""
+    return subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, timeout=timeout, check=check
+    )
 
 
 def make_toy(n_envs: int = 1, seed: int = 0) -> VecEnv:

@@ -6,7 +6,6 @@ squashed reward net the constraints are stored with. Tiny budgets, one concern p
 from __future__ import annotations
 
 import csv
-import subprocess
 import sys
 from pathlib import Path
 from typing import Any
@@ -23,6 +22,8 @@ from tcl_sb3.common.constraint import LearnedConstraint
 from tcl_sb3.common.envs import ActionThresholdEnv
 from tcl_sb3.common.reward_nets import MlpRewardNet, TransformedRewardNet, reward_net_from_config
 from tcl_sb3.demonstrations import Transitions
+
+from .helpers import run_python
 
 ENV_ID = "TCL/WallFollow-v0"
 SAC_TINY: dict[str, Any] = dict(
@@ -235,9 +236,7 @@ def test_baselines_import_without_imitation() -> None:
         "    assert 'pip install --no-deps imitation==1.0.1' in str(e), e\n"
         "    print('ok')\n"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=False
-    )
+    out = run_python(code, check=False, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip().endswith("ok")
 

@@ -6,8 +6,6 @@ import ast
 import json
 import os
 import pickle
-import subprocess
-import sys
 import zipfile
 from pathlib import Path
 from typing import Any
@@ -18,6 +16,8 @@ import torch as th
 
 from tcl_sb3.common.constraint import LearnedConstraint, LearnedReward
 from tcl_sb3.common.reward_nets import MlpRewardNet, reward_net_from_config
+
+from .helpers import run_python
 
 OBS_DIM, ACT_DIM = 3, 2
 
@@ -156,9 +156,7 @@ print(repr(c.cost(obs, act).tolist()))
 heavy = [m for m in ("tcl_gym", "gymnasium", "stable_baselines3", "pymunk") if m in sys.modules]
 assert not heavy, heavy
 """
-    out = subprocess.run(
-        [sys.executable, "-c", code], check=True, capture_output=True, text=True
-    ).stdout
+    out = run_python(code, check=True).stdout
     np.testing.assert_array_equal(np.array(ast.literal_eval(out)), constraint.cost(obs, act))
 
 

@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
 import textwrap
 from pathlib import Path
 from typing import Any
@@ -14,6 +12,8 @@ import pytest
 
 from tcl_sb3 import demonstrations as demos
 from tcl_sb3.demonstrations import serialize
+
+from .helpers import run_python
 
 
 def make_trajs(n: int = 3, t: int = 10, obs_dim: int = 3, seed: int = 0) -> list:
@@ -175,7 +175,7 @@ def test_without_imitation(tmp_path: Path) -> None:
         print("ok")
         """
     )
-    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=False)
+    out = run_python(code, check=False)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "ok"
     if demos.HAVE_IMITATION:  # and imitation reads what the look-alikes wrote

@@ -75,14 +75,27 @@ def assert_same(original: list[tuple[Any, ...]], copied: list[tuple[Any, ...]]) 
             assert np.array_equal(info_a[key], info_b[key]), f"step {t}: info[{key!r}] differs"
 
 
-@pytest.mark.parametrize("wrapped", [False, True], ids=["unwrapped", "gym.make"])
-@pytest.mark.parametrize("how", sorted(COPIERS))
-@pytest.mark.parametrize(("env_id", "scenario"), CASES)
-def test_copy_replays_after_reset(env_id: str, scenario: str, how: str, wrapped: bool) -> None:
+def every_copy(test: Callable[..., None]) -> Callable[..., None]:
+    """``test`` over every (env id, scenario), copier, unwrapped and through ``gym.make``."""
+    test = pytest.mark.parametrize(("env_id", "scenario"), CASES)(test)
+    test = pytest.mark.parametrize("how", sorted(COPIERS))(test)
+    return pytest.mark.parametrize("wrapped", [False, True], ids=["unwrapped", "gym.make"])(test)
+
+
+def used_env_and_copy(
+    env_id: str, scenario: str, how: str, wrapped: bool, *, seed: int, n: int
+) -> tuple[gym.Env, gym.Env]:
+    """An env reset with ``seed`` and stepped ``n`` times (seed ``seed + 1``), and its copy."""
     env = make(env_id, scenario, wrapped)
-    env.reset(seed=1)
-    rollout(env, 3, seed=2)  # a used env: its scene holds a past episode
-    clone = COPIERS[how](env)
+    env.reset(seed=seed)
+    rollout(env, n, seed=seed + 1)
+    return env, COPIERS[how](env)
+
+
+@every_copy
+def test_copy_replays_after_reset(env_id: str, scenario: str, how: str, wrapped: bool) -> None:
+    # A used env: its scene holds a past episode
+    env, clone = used_env_and_copy(env_id, scenario, how, wrapped, seed=1, n=3)
     obs, info = env.reset(seed=3)
     obs_c, info_c = clone.reset(seed=3)
     assert np.array_equal(obs, obs_c)
@@ -93,14 +106,9 @@ def test_copy_replays_after_reset(env_id: str, scenario: str, how: str, wrapped:
     clone.close()
 
 
-@pytest.mark.parametrize("wrapped", [False, True], ids=["unwrapped", "gym.make"])
-@pytest.mark.parametrize("how", sorted(COPIERS))
-@pytest.mark.parametrize(("env_id", "scenario"), CASES)
+@every_copy
 def test_copy_continues_mid_episode(env_id: str, scenario: str, how: str, wrapped: bool) -> None:
-    env = make(env_id, scenario, wrapped)
-    env.reset(seed=5)
-    rollout(env, 4, seed=6)
-    clone = COPIERS[how](env)
+    env, clone = used_env_and_copy(env_id, scenario, how, wrapped, seed=5, n=4)
     assert_same(rollout(env, steps(env_id), seed=7), rollout(clone, steps(env_id), seed=7))
     env.close()
     clone.close()

@@ -27,16 +27,20 @@ OBS = spaces.Box(-1.0, 1.0, (5,), dtype=np.float32)
 ACT = spaces.Box(-1.0, 1.0, (3,), dtype=np.float32)
 
 
-def critic_kwargs(n_critics: int = 2) -> dict[str, Any]:
+def module_kwargs(net_arch: list[int], **extra: Any) -> dict[str, Any]:
+    """What SB3's actor and critic take on ``OBS`` and ``ACT``, over a flatten extractor."""
     return dict(
         observation_space=OBS,
         action_space=ACT,
-        net_arch=[16, 8],
+        net_arch=net_arch,
         features_extractor=FlattenExtractor(OBS),
         features_dim=5,
-        n_critics=n_critics,
-        share_features_extractor=False,
+        **extra,
     )
+
+
+def critic_kwargs(n_critics: int = 2) -> dict[str, Any]:
+    return module_kwargs([16, 8], n_critics=n_critics, share_features_extractor=False)
 
 
 @pytest.mark.parametrize("n_critics", [1, 2, 5])
@@ -89,13 +93,7 @@ def test_ensemble_critic_rejects_mismatched_sb3_weights() -> None:
 
 
 def actor_kwargs() -> dict[str, Any]:
-    return dict(
-        observation_space=OBS,
-        action_space=ACT,
-        net_arch=[16, 16],
-        features_extractor=FlattenExtractor(OBS),
-        features_dim=5,
-    )
+    return module_kwargs([16, 16])
 
 
 def test_squashed_gaussian_actor_is_sb3_actor() -> None:

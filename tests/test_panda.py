@@ -3,8 +3,6 @@
 from __future__ import annotations
 
 import os
-import subprocess
-import sys
 import warnings
 from typing import Any
 
@@ -19,6 +17,8 @@ from tcl_gym.envs.tray_objects import ObjectShape
 from tcl_gym.experts.base import ScriptedPolicy
 from tcl_gym.experts.tray_carry import TrayCarryGreedy
 from tcl_gym.experts.wall_follow import WallFollowExpert, WallFollowGreedy
+
+from .helpers import run_python
 
 mujoco = pytest.importorskip("mujoco")
 pytest.importorskip("gymnasium_robotics")
@@ -78,9 +78,7 @@ def test_without_mujoco_tcl_gym_imports_and_making_names_the_extra() -> None:
         "except ImportError as exc:\n"
         "    print(exc)\n"
     )
-    out = subprocess.run(
-        [sys.executable, "-c", code], capture_output=True, text=True, timeout=120, check=True
-    )
+    out = run_python(code, check=True, timeout=120)
     assert 'pip install "tcl-rl[mujoco]"' in out.stdout
 
 
