@@ -46,7 +46,7 @@ from tcl_sb3.common.checks import check_fraction
 from tcl_sb3.common.costs import costs_from_infos
 from tcl_sb3.demonstrations import Demonstrations, TransitionsLike
 from tcl_sb3.sac_lag.buffers import CostReplayBuffer, CostReplayBufferSamples
-from tcl_sb3.sac_lag.critics import stacked_q_values
+from tcl_sb3.sac_lag.critics import parameter_pairs, polyak_update_pairs, stacked_q_values
 from tcl_sb3.sac_lag.optim import FusedAdam, apply_gradients
 from tcl_sb3.sac_lag.persistence import AtomicSaveMixin
 from tcl_sb3.sac_lag.policies import CnnPolicy, MlpPolicy, SACLagPolicy
@@ -305,7 +305,7 @@ class SACBase(AtomicSaveMixin, SAC):
         super()._create_aliases()
         # Parameter lists of the per-step updates, gathered once (as SAC's batch_norm_stats);
         # loading parameters copies into these same tensors
-        self._critic_target_pairs = _parameter_pairs(self.critic, self.critic_target)
+        self._critic_target_pairs = parameter_pairs(self.critic, self.critic_target)
 
     def _setup_demonstrations(self) -> None:
         """Store :attr:`demonstrations` as labelled arrays and tensors (after a load too)."""
@@ -772,35 +772,10 @@ class SACBase(AtomicSaveMixin, SAC):
         ]
 
 
-ParameterPairs = tuple[list[th.Tensor], list[th.Tensor]]
-
-
-def _parameter_pairs(source: th.nn.Module, target: th.nn.Module) -> ParameterPairs:
-    """The parameters of a network and of its target copy, in matching order."""
-    sources: list[th.Tensor] = list(source.parameters())
-    targets: list[th.Tensor] = list(target.parameters())
-    assert len(sources) == len(targets), "a network and its target do not match"
-    return sources, targets
-
-
-def polyak_update_pairs(pairs: ParameterPairs, tau: float) -> None:
-    """SB3's ``polyak_update`` (same arithmetic) as two multi-tensor ops.
-
-    Args:
-        pairs: Source and target parameters, in matching order.
-        tau: The soft update coefficient: ``target <- (1 - tau) target + tau source``.
-    """
-    sources, targets = pairs
-    with th.no_grad():
-        th._foreach_mul_(targets, 1.0 - tau)
-        th._foreach_add_(targets, sources, alpha=tau)
-
-
 __all__ = [
     "QValues",
     "SACBase",
     "min_over_heads",
-    "polyak_update_pairs",
     "twin_critic_loss",
     "twin_td_loss",
 ]

@@ -191,4 +191,34 @@ def stacked_q_values(critic: nn.Module, obs: th.Tensor, actions: th.Tensor) -> t
     return th.stack(tuple(critic(obs, actions)))
 
 
-__all__ = ["EnsembleCritic", "stacked_q_values"]
+ParameterPairs = tuple[list[th.Tensor], list[th.Tensor]]
+
+
+def parameter_pairs(source: th.nn.Module, target: th.nn.Module) -> ParameterPairs:
+    """The parameters of a network and of its target copy, in matching order."""
+    sources: list[th.Tensor] = list(source.parameters())
+    targets: list[th.Tensor] = list(target.parameters())
+    assert len(sources) == len(targets), "a network and its target do not match"
+    return sources, targets
+
+
+def polyak_update_pairs(pairs: ParameterPairs, tau: float) -> None:
+    """SB3's ``polyak_update`` (same arithmetic) as two multi-tensor ops.
+
+    Args:
+        pairs: Source and target parameters, in matching order.
+        tau: The soft update coefficient: ``target <- (1 - tau) target + tau source``.
+    """
+    sources, targets = pairs
+    with th.no_grad():
+        th._foreach_mul_(targets, 1.0 - tau)
+        th._foreach_add_(targets, sources, alpha=tau)
+
+
+__all__ = [
+    "EnsembleCritic",
+    "ParameterPairs",
+    "parameter_pairs",
+    "polyak_update_pairs",
+    "stacked_q_values",
+]

@@ -40,16 +40,15 @@ from tcl_sb3.common.checks import (
     is_finite_number,
 )
 from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
-from tcl_sb3.sac_lag.base import (
-    ParameterPairs,
-    QValues,
-    SACBase,
-    _parameter_pairs,
-    polyak_update_pairs,
-    twin_td_loss,
-)
+from tcl_sb3.sac_lag.base import QValues, SACBase, twin_td_loss
 from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
-from tcl_sb3.sac_lag.critics import EnsembleCritic, stacked_q_values
+from tcl_sb3.sac_lag.critics import (
+    EnsembleCritic,
+    ParameterPairs,
+    parameter_pairs,
+    polyak_update_pairs,
+    stacked_q_values,
+)
 
 CostLimitType = Literal["per_step", "per_episode"]
 COST_LIMIT_TYPES: tuple[CostLimitType, ...] = ("per_step", "per_episode")
@@ -279,9 +278,7 @@ class LagrangianMixin(SACBase):
         self.cost_critic, self.cost_critic_target = cost_critic, cost_critic_target
         # Cost critics without a target (CrossQ's) have nothing to average
         self._cost_critic_target_pairs: ParameterPairs | None = (
-            None
-            if cost_critic_target is None
-            else _parameter_pairs(cost_critic, cost_critic_target)
+            None if cost_critic_target is None else parameter_pairs(cost_critic, cost_critic_target)
         )
 
     # ------------------------------------------------------------------ measurements
@@ -533,6 +530,5 @@ __all__ = [
     "LagrangeUpdate",
     "LagrangianKwargs",
     "LagrangianMixin",
-    "ParameterPairs",
     "check_lagrangian_arguments",
 ]

@@ -18,6 +18,30 @@ from tcl_sb3.sac_lag.critics import EnsembleCritic
 from tcl_sb3.sac_lag.optim import FusedAdam
 
 
+def fused_optimizer_kwargs(kwargs: dict[str, Any], **defaults: Any) -> dict[str, Any]:
+    """A policy's keyword arguments with fused Adam's ``optimizer_kwargs`` by default.
+
+    Where ``optimizer_kwargs`` is absent or ``None`` and ``optimizer_class`` (absent: SB3's
+    default Adam) is Adam or AdamW, it becomes ``{**defaults, "fused": True}``: the one-kernel
+    update of :class:`~tcl_sb3.sac_lag.optim.FusedAdam` through Adam's own ``step``.
+
+    Args:
+        kwargs: The policy's keyword arguments (not modified).
+        defaults: Optimiser arguments of the policy's own default (e.g. CrossQ's ``betas``).
+
+    Returns:
+        A new dict of the keyword arguments.
+    """
+    kwargs = dict(kwargs)
+    optimizer_class = kwargs.get("optimizer_class", th.optim.Adam)
+    if kwargs.get("optimizer_kwargs") is None and optimizer_class in (
+        th.optim.Adam,
+        th.optim.AdamW,
+    ):
+        kwargs["optimizer_kwargs"] = {**defaults, "fused": True}
+    return kwargs
+
+
 class CostCriticsMixin(BasePolicy):
     """Cost critics for an off-policy actor-critic policy: ``cost_critic`` and its target.
 
@@ -244,9 +268,9 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
             )
         self.critic_class = critic_class
         self.actor_class = actor_class
-        if optimizer_kwargs is None and optimizer_class in (th.optim.Adam, th.optim.AdamW):
-            # The kernel of FusedAdam, through Adam's own step
-            optimizer_kwargs = {"fused": True}
+        fused = fused_optimizer_kwargs(
+            {"optimizer_class": optimizer_class, "optimizer_kwargs": optimizer_kwargs}
+        )
         # Read by _build, which SACPolicy.__init__ calls
         super().__init__(
             observation_space,
@@ -261,10 +285,9 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
             features_extractor_class=features_extractor_class,
             features_extractor_kwargs=features_extractor_kwargs,
             normalize_images=normalize_images,
-            optimizer_class=optimizer_class,
-            optimizer_kwargs=optimizer_kwargs,
             n_critics=n_critics,
             share_features_extractor=share_features_extractor,
+            **fused,
         )
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:
