@@ -53,9 +53,9 @@ from tcl_sb3.demonstrations import (
     resolve_demonstrations,
 )
 from tcl_sb3.sac_lag.arguments import TargetNetworkKwargs
-from tcl_sb3.sac_lag.base import SACBase, _parameter_pairs, polyak_update_pairs
+from tcl_sb3.sac_lag.base import SACBase
 from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
-from tcl_sb3.sac_lag.critics import EnsembleCritic
+from tcl_sb3.sac_lag.critics import EnsembleCritic, parameter_pairs, polyak_update_pairs
 from tcl_sb3.sac_lag.optim import FusedAdam
 from tcl_sb3.sac_lag.policies import MlpPolicy, SACLagPolicy
 from tcl_sb3.tcl import env_features
@@ -259,7 +259,7 @@ class TCL(SACBase):
             [*self.task_critic.parameters(), *self.task_reward_net.parameters()],
             lr=self.decomposition.lr,
         )
-        self._task_critic_target_pairs = _parameter_pairs(self.task_critic, self.task_critic_target)
+        self._task_critic_target_pairs = parameter_pairs(self.task_critic, self.task_critic_target)
 
     def _make_task_critic(self) -> EnsembleCritic | ContinuousCritic:
         """``Q_p``: one head of the policy's critic class (and features extractor kind)."""
