@@ -626,29 +626,25 @@ class TCL(SACBase):
         """
         assert isinstance(self.action_space, spaces.Box)
         where = self._env_id or "an env"
+        terms: dict[str, tuple[float, RewardNet]]
         if self.residual_reward_net is not None:
-            constraint = LearnedConstraint(
-                {"residual_reward": (-1.0, self._snapshot(self.residual_reward_net))},
-                threshold=0.0,
-                action_low=self.action_space.low,
-                action_high=self.action_space.high,
-                description=(
-                    f"TCL constraint c = -r_c on {where} (additive structure); threshold = "
-                    "max of c over the demonstrations"
-                ),
-            )
-        else:
-            constraint = LearnedConstraint.from_decomposition(
-                self._snapshot(self.reward_net),
-                self._snapshot(self.task_reward_net),
-                threshold=0.0,
-                action_low=self.action_space.low,
-                action_high=self.action_space.high,
-                description=(
-                    f"TCL constraint c = r_p - r on {where}; threshold = max of c over the "
-                    "demonstrations"
-                ),
-            )
+            terms = {"residual_reward": (-1.0, self._snapshot(self.residual_reward_net))}
+            formula = f"-r_c on {where} (additive structure)"
+        else:  # c = r_p - r, the terms of LearnedConstraint.from_decomposition
+            terms = {
+                "task_reward": (1.0, self._snapshot(self.task_reward_net)),
+                "reward": (-1.0, self._snapshot(self.reward_net)),
+            }
+            formula = f"r_p - r on {where}"
+        constraint = LearnedConstraint(
+            terms,
+            threshold=0.0,
+            action_low=self.action_space.low,
+            action_high=self.action_space.high,
+            description=(
+                f"TCL constraint c = {formula}; threshold = max of c over the demonstrations"
+            ),
+        )
         assert self._demo_next_obs is not None and self._demo_actions is not None
         with th.no_grad():
             costs = constraint(th.tensor(self._demo_next_obs), th.tensor(self._demo_actions))
