@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import queue as queue_module
 import time
-from types import TracebackType
 from typing import Any, Protocol
 
 from stable_baselines3.common.callbacks import BaseCallback
@@ -148,12 +147,7 @@ class ProgressBars:
             self._progress.start()
         return self
 
-    def __exit__(
-        self,
-        exc_type: type[BaseException] | None,
-        exc: BaseException | None,
-        traceback: TracebackType | None,
-    ) -> None:
+    def __exit__(self, *exc_info: object) -> None:
         if self._progress is not None:
             self._progress.stop()
             self._progress = None
