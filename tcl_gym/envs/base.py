@@ -34,13 +34,14 @@ import copy
 import math
 import numbers
 from collections.abc import Mapping
-from typing import Any, ClassVar, SupportsFloat
+from typing import Any, ClassVar, SupportsFloat, TypeVar
 
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
+_T = TypeVar("_T")
 
 
 def goal_reward(distance: NDArray[np.floating[Any]], tolerance: float) -> FloatArray:
@@ -76,6 +77,25 @@ def check_batch(env_name: str, name: str, array: Any, dim: int) -> NDArray[np.fl
             f"pass a batch of {name}s stacked along the first axes."
         )
     return arr
+
+
+def lookup_name(table: Mapping[str, _T], name: str, unknown: str, alternatives: str) -> _T:
+    """``table[name]``, or a ``ValueError`` listing the valid names and what else to pass.
+
+    Args:
+        table: The named choices of an argument.
+        name: The name the user passed.
+        unknown: The message's start, e.g. ``"TrayCarryEnv: unknown object"``.
+        alternatives: The argument's other accepted forms, for the message.
+
+    Returns:
+        The named choice.
+    """
+    if name not in table:
+        raise ValueError(
+            f"{unknown} {name!r}; valid names are {sorted(table)}, or pass {alternatives}."
+        )
+    return table[name]
 
 
 def is_finite_number(value: Any) -> bool:

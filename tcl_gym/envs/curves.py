@@ -20,6 +20,8 @@ from typing import Any, Union
 import numpy as np
 from numpy.typing import NDArray
 
+from tcl_gym.envs.base import lookup_name
+
 #: What users may pass as a wall or surface.
 CurveSpec = Union[str, "Curve", Callable[..., Any], NDArray[np.floating[Any]], list[Any]]
 
@@ -152,12 +154,12 @@ def resolve_curve(
         A fixed curve, or a family to draw from at each reset.
     """
     if isinstance(spec, str):
-        if spec not in families:
-            raise ValueError(
-                f"Unknown {what} {spec!r}; valid names are {sorted(families)}, or pass a "
-                "callable y = f(x), an (N, 2) polyline or a tcl_gym.Curve."
-            )
-        return families[spec]
+        return lookup_name(
+            families,
+            spec,
+            f"Unknown {what}",
+            "a callable y = f(x), an (N, 2) polyline or a tcl_gym.Curve",
+        )
     if isinstance(spec, Curve):
         return spec
     if callable(spec):

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from tcl_gym.envs.base import is_finite_number
+from tcl_gym.envs.base import is_finite_number, lookup_name
 
 
 def _polygon_area(points: NDArray[np.float64]) -> float:
@@ -230,12 +230,9 @@ def resolve_object(spec: Any, env_name: str = "TrayCarryEnv") -> ObjectShape:
     if isinstance(spec, ObjectShape):
         return spec
     if isinstance(spec, str):
-        if spec not in OBJECTS:
-            raise ValueError(
-                f"{env_name}: unknown object {spec!r}; valid names are {sorted(OBJECTS)}, "
-                "or pass an ObjectShape or a dict with its fields."
-            )
-        return OBJECTS[spec]
+        return lookup_name(
+            OBJECTS, spec, f"{env_name}: unknown object", "an ObjectShape or a dict with its fields"
+        )
     if isinstance(spec, Mapping):
         fields = {"parts", "density", "friction", "name"}
         unknown = set(spec) - fields
