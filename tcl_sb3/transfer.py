@@ -118,10 +118,9 @@ class RewardDecompositionWrapper(gym.Wrapper[Any, Any, Any, Any]):
       - ``"indicator"`` (default): ``1[c(s, a) > xi]``, the learned constraint's 0/1
         violation, with the per-step limit ``indicator_limit`` (the tolerated share of
         violating steps). It does not depend on the learned cost's scale, which IRL leaves
-        arbitrary: on WallFollow the learned ``c`` spans 0.02 over the whole band, so the
-        raw mode's Lagrangian needs a multiplier in the hundreds before the cost weighs
-        against the task reward (measured, 20k steps, seed 0: raw 41.7% violating steps,
-        indicator 0.00%; ``docs/algorithms/tcl.md``);
+        arbitrary: where the learned ``c`` spans a small range over the valid states, the
+        raw mode's Lagrangian needs a multiplier of the order of ``1 / range`` before the
+        cost weighs against the task reward;
 
     * the env's own cost, if any, moves to ``info["true_cost"]`` (where
       :func:`tcl_sb3.evaluation.evaluate` reads the ground truth); the reset ``info`` too.
