@@ -185,10 +185,10 @@ def bench_full_block() -> list[str]:
         "SACLag trained on the true cost (the upper bound of transfer). " + _protocol(results),
         "",
         "TCL's inputs in these runs: its `r_c` read each env's `constraint_feature_indices` "
-        "(WallFollow `d_wall`, TrayCarry the object's angle, Wipe the normal force), the "
-        "default at those commits. TCL's default now reads every component that is not a "
-        "task feature (`docs/algorithms/tcl.md`): the same input in WallFollow, whose only "
-        "non-task component is `d_wall`; the TrayCarry and Wipe rows are not rerun with it.",
+        "(WallFollow `d_wall`, TrayCarry the object's angle, Wipe the normal force). TCL's "
+        "default reads every component that is not a task feature "
+        "(`docs/algorithms/tcl.md`): the same input in WallFollow, whose only non-task "
+        "component is `d_wall`, and more inputs in TrayCarry and Wipe.",
         "",
         *_commands(FOLDERS["bench_full"]["commands"][:1]),
         "",
