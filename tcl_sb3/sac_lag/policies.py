@@ -291,28 +291,22 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
         )
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:
-        """Create the actor (an :attr:`actor_class`) with the policy's actor settings.
-
-        Args:
-            features_extractor: A features extractor to share (``None``: a new one).
-
-        Returns:
-            The actor, on the policy's device.
-        """
-        actor_kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
-        return self.actor_class(**actor_kwargs).to(self.device)
+        """SB3's actor factory, with :attr:`actor_class` (``features_extractor``: to share)."""
+        return self._make_network(self.actor_class, self.actor_kwargs, features_extractor)
 
     def make_critic(self, features_extractor: BaseFeaturesExtractor | None = None) -> Any:
-        """Create a reward critic (a :attr:`critic_class`) with the policy's critic settings.
+        """SB3's critic factory, with :attr:`critic_class` (``features_extractor``: to share)."""
+        return self._make_network(self.critic_class, self.critic_kwargs, features_extractor)
 
-        Args:
-            features_extractor: A features extractor to share (``None``: a new one).
-
-        Returns:
-            The critic, on the policy's device.
-        """
-        critic_kwargs = self._update_features_extractor(self.critic_kwargs, features_extractor)
-        return self.critic_class(**critic_kwargs).to(self.device)
+    def _make_network(
+        self,
+        network_class: type[Any],
+        kwargs: dict[str, Any],
+        features_extractor: BaseFeaturesExtractor | None,
+    ) -> Any:
+        """``network_class(**kwargs)`` with the features extractor (``None``: a new one)."""
+        kwargs = self._update_features_extractor(kwargs, features_extractor)
+        return network_class(**kwargs).to(self.device)
 
     def _cost_critic_class(self) -> type[BaseModel]:
         return self.critic_class
