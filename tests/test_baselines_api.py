@@ -167,8 +167,12 @@ def test_generator_reward_is_the_task_reward_plus_the_learned_term(cls: Any) -> 
         with th.no_grad():
             logit = learner.reward_net(th.tensor(next_obs), th.tensor(action))
         assert learned[0] == pytest.approx(float(th.nn.functional.logsigmoid(logit)), abs=1e-5)
-    # imitation's debugging flag: the task reward alone
-    debug = cls(ActionThresholdEnv(), toy_demonstrations(), debug_use_ground_truth=True, **ADV_TINY)
+
+    # imitation's debugging flag, set by a subclass: the task reward alone
+    class GroundTruth(cls):
+        _debug_use_ground_truth = True
+
+    debug = GroundTruth(ActionThresholdEnv(), toy_demonstrations(), **ADV_TINY)
     debug.trainer.venv_train.reset()
     _, reward, _, _ = debug.trainer.venv_train.step(action)
     assert reward[0] == pytest.approx(0.7)

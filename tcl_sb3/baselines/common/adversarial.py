@@ -110,8 +110,6 @@ class AdversarialConstraintLearner:
         learner_kwargs: Keyword arguments of the default SAC generator (e.g.
             ``policy_kwargs``, ``learning_starts``, ``batch_size``, ``buffer_size``).
         log_dir: Folder of imitation's logger (``None``: a temporary folder).
-        debug_use_ground_truth: imitation's flag: the generator is trained on the env's
-            reward alone (checks the RL part).
         allow_variable_horizon: imitation's flag: accept episodes of different lengths.
         seed: Seed of the envs, the generator and the learned net.
         verbose: 0 silent, 1 logs to stdout.
@@ -126,6 +124,9 @@ class AdversarialConstraintLearner:
     method_name: ClassVar[str] = "adversarial"
     #: The reward inputs by default (each method's own).
     default_reward_inputs: ClassVar[RewardInputs] = "state_action"
+    # imitation's debugging flag (the generator trained on the env's reward alone, which
+    # checks the RL part): not an argument; a debugging subclass sets it (as the tests do)
+    _debug_use_ground_truth: ClassVar[bool] = False
 
     def __init__(
         self,
@@ -146,7 +147,6 @@ class AdversarialConstraintLearner:
         gen_algo: BaseAlgorithm | None = None,
         learner_kwargs: Mapping[str, Any] | None = None,
         log_dir: str | os.PathLike[str] | None = None,
-        debug_use_ground_truth: bool = False,
         allow_variable_horizon: bool = False,
         seed: int | None = None,
         verbose: int = 0,
@@ -241,7 +241,7 @@ class AdversarialConstraintLearner:
             disc_opt_kwargs={"lr": float(disc_lr)},
             custom_logger=imitation_trainers.hierarchical_logger(str(log_dir), verbose),
             log_dir=str(log_dir),
-            debug_use_ground_truth=debug_use_ground_truth,
+            debug_use_ground_truth=self._debug_use_ground_truth,
             allow_variable_horizon=allow_variable_horizon,
         )
 
