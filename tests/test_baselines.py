@@ -44,15 +44,15 @@ TINY: dict[str, dict[str, Any]] = {
         decomposition={"batch_size": 16, "uniform_samples": 4, "policy_samples": 4},
     ),
     "gc": dict(
-        reward_net_arch=(16, 16),
-        demo_batch_size=32,
+        constraint_net_arch=(16, 16),
+        constraint_batch_size=32,
         gen_train_timesteps=75,
         learner_kwargs=SAC_TINY,
     ),
     "ac": dict(
-        reward_net_arch=(16, 16),
+        constraint_net_arch=(16, 16),
         potential_net_arch=(16,),
-        demo_batch_size=32,
+        constraint_batch_size=32,
         gen_train_timesteps=75,
         learner_kwargs=SAC_TINY,
     ),
@@ -236,11 +236,11 @@ def _adversarial(cls: Any, **kwargs: Any) -> Any:
     return cls(
         ActionThresholdEnv(),
         toy_demonstrations(),
-        reward_net_arch=(32, 32),
-        demo_batch_size=64,
+        constraint_net_arch=(32, 32),
+        constraint_batch_size=64,
         gen_train_timesteps=50,
-        n_disc_updates_per_round=10,
-        disc_lr=3e-3,
+        constraint_gradient_steps=10,
+        constraint_lr=3e-3,
         learner_kwargs=TOY_SAC,
         seed=0,
         **kwargs,
@@ -258,7 +258,7 @@ def test_airl_constraint_learns_the_forbidden_actions() -> None:
 
     learner = _adversarial(
         AIRLConstraint,
-        reward_inputs="state_action",  # the toy constraint is on the action
+        constraint_inputs="state_action",  # the toy constraint is on the action
         potential_net_arch=(16,),
     )
     _check_known_answer(learner, margin=1.0)  # c = -g, unbounded

@@ -144,9 +144,9 @@ def adversarial_classes() -> list[Any]:
 
 
 ADV_TINY: dict[str, Any] = dict(
-    reward_inputs="state_action",
-    reward_net_arch=(8,),
-    demo_batch_size=16,
+    constraint_inputs="state_action",
+    constraint_net_arch=(8,),
+    constraint_batch_size=16,
     gen_train_timesteps=20,
     learner_kwargs=SAC_TINY,
     seed=0,
@@ -165,7 +165,7 @@ def test_generator_reward_is_the_task_reward_plus_the_learned_term(cls: Any) -> 
     assert reward[0] == pytest.approx(0.7 + learned[0], rel=1e-5)
     if cls.__name__ == "GAILConstraint":  # r + log D with D = sigmoid(L(s', a))
         with th.no_grad():
-            logit = learner.reward_net(th.tensor(next_obs), th.tensor(action))
+            logit = learner.constraint_net(th.tensor(next_obs), th.tensor(action))
         assert learned[0] == pytest.approx(float(th.nn.functional.logsigmoid(logit)), abs=1e-5)
 
     # imitation's debugging flag, set by a subclass: the task reward alone
@@ -203,11 +203,11 @@ def test_adversarial_errors() -> None:
     with pytest.raises(ValueError, match="demonstrations="):
         GAILConstraint(env, **ADV_TINY)
     bad: list[dict[str, Any]] = [
-        {"reward_inputs": "action"},
-        {"reward_activation": "nope"},
-        {"demo_batch_size": 1000},
+        {"constraint_inputs": "action"},
+        {"constraint_activation": "nope"},
+        {"constraint_batch_size": 1000},
         {"gen_train_timesteps": 0},
-        {"disc_lr": 0.0},
+        {"constraint_lr": 0.0},
         {"gen_algo": SAC("MlpPolicy", env)},  # together with learner_kwargs
         {"env_kwargs": {"threshold": 0.2}},  # kwargs need an env id
     ]

@@ -101,7 +101,7 @@ def check_int_sequence(name: str, value: Any, *, minimum: int) -> list[int]:
     """Return ``value`` as a list of integers ``>= minimum`` or raise ``ValueError``.
 
     Args:
-        name: The argument's name (``"reward_net_arch"``, ``"constraint_obs_indices"``).
+        name: The argument's name (``"constraint_net_arch"``, ``"constraint_obs_indices"``).
         value: A sequence of integers, e.g. ``(64, 64)`` or a 1-D integer array.
         minimum: The smallest allowed entry (1 for layer sizes, 0 for indices).
 

@@ -18,7 +18,7 @@ transferable part, imitation's ``reward_test``):
 
 Implemented with imitation's ``AIRL`` (``ShapedRewardNet`` with an MLP potential ``h``)
 and an SB3 SAC generator; the env's reward is the ground-truth task reward ``r``.
-``g_theta`` reads the next observation only by default (``reward_inputs="state"``): Fu et
+``g_theta`` reads the next observation only by default (``constraint_inputs="state"``): Fu et
 al. show that a state-only reward is what disentangles from the dynamics and transfers.
 """
 
@@ -27,7 +27,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any, ClassVar
 
-from tcl_sb3.baselines.common.adversarial import AdversarialConstraintLearner, RewardInputs
+from tcl_sb3.baselines.common.adversarial import AdversarialConstraintLearner, ConstraintInputs
 from tcl_sb3.common.checks import check_int_sequence
 from tcl_sb3.common.reward_nets import MlpRewardNet, RewardNet
 
@@ -37,7 +37,7 @@ class AIRLConstraint(AdversarialConstraintLearner):
 
     See the module docstring for the objective, :class:`AdversarialConstraintLearner
     <tcl_sb3.baselines.common.adversarial.AdversarialConstraintLearner>` for the shared
-    arguments (``reward_inputs`` defaults to ``"state"``), and
+    arguments (``constraint_inputs`` defaults to ``"state"``), and
     ``docs/algorithms/baselines.md`` for usage::
 
         ac = AIRLConstraint("TCL/WallFollow-v0", seed=0).learn(20_000)
@@ -54,7 +54,7 @@ class AIRLConstraint(AdversarialConstraintLearner):
     """
 
     method_name: ClassVar[str] = "AC"
-    default_reward_inputs: ClassVar[RewardInputs] = "state"
+    default_constraint_inputs: ClassVar[ConstraintInputs] = "state"
 
     def __init__(
         self,

@@ -8,8 +8,8 @@ dependency, installed with ``pip install --no-deps imitation==1.0.1``, and
 
 One round of :meth:`AdversarialConstraintLearner.learn` is imitation's: ``train_gen``
 (``gen_train_timesteps`` env steps of the generator on ``r + learned``, the env's reward
-being the ground-truth task reward GC and AC are given) then ``n_disc_updates_per_round``
-discriminator steps (``train_disc``: binary cross-entropy between ``demo_batch_size``
+being the ground-truth task reward GC and AC are given) then ``constraint_gradient_steps``
+discriminator steps (``train_disc``: binary cross-entropy between ``constraint_batch_size``
 demonstration and generator transitions).
 """
 
@@ -53,8 +53,8 @@ from tcl_sb3.demonstrations import Demonstrations, resolve_demonstrations
 
 SelfAdversarial = TypeVar("SelfAdversarial", bound="AdversarialConstraintLearner")
 
-RewardInputs = NetInputs
-REWARD_INPUTS: tuple[RewardInputs, ...] = NET_INPUTS
+ConstraintInputs = NetInputs
+CONSTRAINT_INPUTS: tuple[ConstraintInputs, ...] = NET_INPUTS
 
 #: How to install the optional dependency.
 IMITATION_INSTALL = "pip install --no-deps imitation==1.0.1"
@@ -84,8 +84,12 @@ def require_imitation(method: str) -> None:
 class AdversarialConstraintLearner:
     """Base of GC and AC: a constraint from an adversarial IRL trainer given the task reward.
 
-    Subclasses say which imitation trainer (:meth:`_make_trainer`) and how the constraint
-    reads the learned net (:meth:`_constraint_terms`).
+    The learned net, :attr:`constraint_net` (an
+    :class:`~tcl_sb3.common.reward_nets.MlpRewardNet`), is the learned term the generator
+    adds to the task reward (GC's discriminator logit, AC's reward ``g_theta``); its
+    arguments are named ``constraint_*`` as ICRL's and ICL-Soft's constraint net. Subclasses
+    say which imitation trainer (:meth:`_make_trainer`) and how the constraint reads the
+    net (:meth:`_constraint_terms`).
 
     Args:
         env: The env of the demonstrations (an id, a Gymnasium env, or a ``VecEnv``); its
@@ -93,16 +97,20 @@ class AdversarialConstraintLearner:
         demonstrations: ``D_E`` (``None``: the ones shipped for the env's id).
         env_kwargs: Constructor arguments when ``env`` is an id.
         n_envs: Parallel envs when ``env`` is an id.
-        reward_inputs: ``"state_action"`` (the learned net reads ``(s', a)``) or
-            ``"state"`` (``s'`` only).
-        reward_obs_indices: The observation components the learned net reads (``None``: all).
-        reward_net_arch: Hidden layers of the learned net.
-        reward_activation: Its activation (a name of
+        constraint_inputs: ``"state_action"`` (the constraint net reads ``(s', a)``) or
+            ``"state"`` (``s'`` only); ``None``: the method's
+            :attr:`default_constraint_inputs`.
+        constraint_obs_indices: The observation components the constraint net reads
+            (``None``: all).
+        constraint_net_arch: Hidden layers of the constraint net.
+        constraint_activation: Its activation (a name of
             :data:`tcl_sb3.common.reward_nets.ACTIVATIONS`).
-        disc_lr: Adam learning rate of the discriminator.
-        demo_batch_size: Demonstration (and as many generator) transitions per
-            discriminator step.
-        n_disc_updates_per_round: Discriminator steps after each generator phase.
+        constraint_lr: Adam learning rate of the discriminator (the constraint net, and
+            AC's shaping potential).
+        constraint_batch_size: Demonstration (and as many generator) transitions per
+            discriminator step (imitation's ``demo_batch_size``).
+        constraint_gradient_steps: Discriminator steps after each generator phase
+            (imitation's ``n_disc_updates_per_round``).
         gen_train_timesteps: Env steps of the generator per round.
         gen_replay_buffer_capacity: Generator transitions the discriminator samples from
             (``None``: ``gen_train_timesteps``, the last round's).
@@ -111,9 +119,9 @@ class AdversarialConstraintLearner:
             ``policy_kwargs``, ``learning_starts``, ``batch_size``, ``buffer_size``).
         log_dir: Folder of imitation's logger (``None``: a temporary folder).
         allow_variable_horizon: imitation's flag: accept episodes of different lengths.
-        seed: Seed of the envs, the generator and the learned net.
+        seed: Seed of the envs, the generator and the constraint net.
         verbose: 0 silent, 1 logs to stdout.
-        device: PyTorch device of the default generator and the learned net.
+        device: PyTorch device of the default generator and the constraint net.
 
     Raises:
         ImportError: If imitation is not installed (with the command that installs it).
@@ -122,8 +130,8 @@ class AdversarialConstraintLearner:
 
     #: The method's name, for messages and descriptions.
     method_name: ClassVar[str] = "adversarial"
-    #: The reward inputs by default (each method's own).
-    default_reward_inputs: ClassVar[RewardInputs] = "state_action"
+    #: The constraint net's inputs by default (each method's own).
+    default_constraint_inputs: ClassVar[ConstraintInputs] = "state_action"
     # imitation's debugging flag (the generator trained on the env's reward alone, which
     # checks the RL part): not an argument; a debugging subclass sets it (as the tests do)
     _debug_use_ground_truth: ClassVar[bool] = False
@@ -135,13 +143,13 @@ class AdversarialConstraintLearner:
         *,
         env_kwargs: Mapping[str, Any] | None = None,
         n_envs: int = 1,
-        reward_inputs: RewardInputs | None = None,
-        reward_obs_indices: Sequence[int] | None = None,
-        reward_net_arch: Sequence[int] = (64, 64),
-        reward_activation: str = "relu",
-        disc_lr: float = 3e-4,
-        demo_batch_size: int = 256,
-        n_disc_updates_per_round: int = 2,
+        constraint_inputs: ConstraintInputs | None = None,
+        constraint_obs_indices: Sequence[int] | None = None,
+        constraint_net_arch: Sequence[int] = (64, 64),
+        constraint_activation: str = "relu",
+        constraint_lr: float = 3e-4,
+        constraint_batch_size: int = 256,
+        constraint_gradient_steps: int = 2,
         gen_train_timesteps: int = 1000,
         gen_replay_buffer_capacity: int | None = None,
         gen_algo: BaseAlgorithm | None = None,
@@ -155,22 +163,26 @@ class AdversarialConstraintLearner:
         require_imitation(self.method_name)
         from tcl_sb3.baselines.common import imitation_trainers
 
-        reward_inputs = self.default_reward_inputs if reward_inputs is None else reward_inputs
-        check_choice("reward_inputs", reward_inputs, REWARD_INPUTS)
-        check_choice("reward_activation", reward_activation, sorted(ACTIVATIONS))
+        constraint_inputs = (
+            self.default_constraint_inputs if constraint_inputs is None else constraint_inputs
+        )
+        check_choice("constraint_inputs", constraint_inputs, CONSTRAINT_INPUTS)
+        check_choice("constraint_activation", constraint_activation, sorted(ACTIVATIONS))
         check_positive_ints(
             n_envs=n_envs,
-            demo_batch_size=demo_batch_size,
-            n_disc_updates_per_round=n_disc_updates_per_round,
+            constraint_batch_size=constraint_batch_size,
+            constraint_gradient_steps=constraint_gradient_steps,
             gen_train_timesteps=gen_train_timesteps,
         )
         check_optional_positive_ints(gen_replay_buffer_capacity=gen_replay_buffer_capacity)
-        check_positive(disc_lr=disc_lr)
-        if reward_obs_indices is not None:
-            reward_obs_indices = check_int_sequence(
-                "reward_obs_indices", reward_obs_indices, minimum=0
+        check_positive(constraint_lr=constraint_lr)
+        if constraint_obs_indices is not None:
+            constraint_obs_indices = check_int_sequence(
+                "constraint_obs_indices", constraint_obs_indices, minimum=0
             )
-        reward_net_arch = check_int_sequence("reward_net_arch", reward_net_arch, minimum=1)
+        constraint_net_arch = check_int_sequence(
+            "constraint_net_arch", constraint_net_arch, minimum=1
+        )
         if gen_algo is not None and learner_kwargs:
             raise ValueError(
                 "`learner_kwargs` configure the default generator; pass one or the other."
@@ -184,9 +196,9 @@ class AdversarialConstraintLearner:
             observation_space,
             action_space,
         )
-        if demo_batch_size > len(self.demos):
+        if constraint_batch_size > len(self.demos):
             raise ValueError(
-                f"`demo_batch_size` ({demo_batch_size}) exceeds the {len(self.demos)} "
+                f"`constraint_batch_size` ({constraint_batch_size}) exceeds the {len(self.demos)} "
                 "demonstrated transitions."
             )
         assert isinstance(observation_space, spaces.Box) and isinstance(action_space, spaces.Box)
@@ -207,17 +219,17 @@ class AdversarialConstraintLearner:
         elif seed is not None:
             set_random_seed(seed)
         self.gen_algo = gen_algo
-        self.reward_net = MlpRewardNet(
+        self.constraint_net = MlpRewardNet(
             int(observation_space.shape[0]),
             int(action_space.shape[0]),
-            obs_indices=reward_obs_indices,
-            use_action=reward_inputs == "state_action",
-            hidden_sizes=reward_net_arch,
-            activation=reward_activation,
+            obs_indices=constraint_obs_indices,
+            use_action=constraint_inputs == "state_action",
+            hidden_sizes=constraint_net_arch,
+            activation=constraint_activation,
         ).to(gen_algo.device)
-        self.reward_inputs: RewardInputs = reward_inputs
+        self.constraint_inputs: ConstraintInputs = constraint_inputs
         self.gen_train_timesteps = int(gen_train_timesteps)
-        self.n_disc_updates_per_round = int(n_disc_updates_per_round)
+        self.constraint_gradient_steps = int(constraint_gradient_steps)
         self.num_timesteps = 0
         self.seed = seed
 
@@ -227,18 +239,18 @@ class AdversarialConstraintLearner:
         self._imitation = imitation_trainers
         self.trainer = self._make_trainer(
             imitation_trainers.ProjectRewardNetAdapter(
-                self.reward_net, observation_space, action_space
+                self.constraint_net, observation_space, action_space
             ),
             demonstrations=imitation_trainers.imitation_transitions(
                 self.demos.obs, self.demos.acts, self.demos.next_obs, self.demos.dones
             ),
-            demo_batch_size=demo_batch_size,
+            demo_batch_size=constraint_batch_size,
             venv=self.venv,
             gen_algo=gen_algo,
-            n_disc_updates_per_round=n_disc_updates_per_round,
+            n_disc_updates_per_round=constraint_gradient_steps,
             gen_train_timesteps=gen_train_timesteps,
             gen_replay_buffer_capacity=gen_replay_buffer_capacity,
-            disc_opt_kwargs={"lr": float(disc_lr)},
+            disc_opt_kwargs={"lr": float(constraint_lr)},
             custom_logger=imitation_trainers.hierarchical_logger(str(log_dir), verbose),
             log_dir=str(log_dir),
             debug_use_ground_truth=self._debug_use_ground_truth,
@@ -280,7 +292,7 @@ class AdversarialConstraintLearner:
         """Alternate generator and discriminator rounds for ``total_timesteps`` env steps.
 
         Runs ``total_timesteps // gen_train_timesteps`` rounds of imitation's
-        ``train_gen`` then ``n_disc_updates_per_round`` ``train_disc`` (imitation's
+        ``train_gen`` then ``constraint_gradient_steps`` ``train_disc`` (imitation's
         ``AdversarialTrainer.train``, without its progress bar). May be called again to
         continue.
 
@@ -303,7 +315,7 @@ class AdversarialConstraintLearner:
             )
         for round_index in range(rounds):
             self.trainer.train_gen(self.gen_train_timesteps)
-            for _ in range(self.n_disc_updates_per_round):
+            for _ in range(self.constraint_gradient_steps):
                 with self._imitation.training_mode(self.trainer.reward_train):
                     self.trainer.train_disc()
             self.num_timesteps += self.gen_train_timesteps
@@ -321,7 +333,7 @@ class AdversarialConstraintLearner:
         negated) and ``xi = max_{(s,a) in D_E} c(s, a)`` (Sec. "Generalization of
         Learned Constraints").
         """
-        net = copy.deepcopy(self.reward_net).cpu().eval()
+        net = copy.deepcopy(self.constraint_net).cpu().eval()
         constraint = LearnedConstraint(
             self._constraint_terms(net),
             threshold=0.0,
@@ -345,9 +357,9 @@ class AdversarialConstraintLearner:
 
 
 __all__ = [
+    "CONSTRAINT_INPUTS",
     "IMITATION_INSTALL",
-    "REWARD_INPUTS",
     "AdversarialConstraintLearner",
-    "RewardInputs",
+    "ConstraintInputs",
     "require_imitation",
 ]

@@ -27,7 +27,7 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-from tcl_sb3.baselines.common.adversarial import AdversarialConstraintLearner, RewardInputs
+from tcl_sb3.baselines.common.adversarial import AdversarialConstraintLearner, ConstraintInputs
 from tcl_sb3.common.reward_nets import MlpRewardNet, RewardNet, TransformedRewardNet
 
 
@@ -36,7 +36,7 @@ class GAILConstraint(AdversarialConstraintLearner):
 
     See the module docstring for the objective, :class:`AdversarialConstraintLearner
     <tcl_sb3.baselines.common.adversarial.AdversarialConstraintLearner>` for the
-    arguments (``reward_inputs`` defaults to ``"state_action"``: the discriminator reads
+    arguments (``constraint_inputs`` defaults to ``"state_action"``: the discriminator reads
     ``(s', a)``), and ``docs/algorithms/baselines.md`` for usage::
 
         gc = GAILConstraint("TCL/WallFollow-v0", seed=0).learn(20_000)
@@ -46,7 +46,7 @@ class GAILConstraint(AdversarialConstraintLearner):
     """
 
     method_name: ClassVar[str] = "GC"
-    default_reward_inputs: ClassVar[RewardInputs] = "state_action"
+    default_constraint_inputs: ClassVar[ConstraintInputs] = "state_action"
 
     def _make_trainer(self, reward_net: Any, **kwargs: Any) -> Any:
         # The discriminator's logits L(s', a) are the project net (through the adapter)
