@@ -9,7 +9,8 @@ each of the env's user-made scenarios of :data:`SCENARIOS` (the examples of
 ``docs/environments/custom_scenarios.md``), none of which is in the env class's
 ``scenarios``. Each policy is scored on ``--episodes`` episodes with the true cost (reset
 seeds 10000 + k). One job per (env, seed) on ``--workers`` processes; results are appended
-to ``OUT/results.jsonl`` (finished jobs are skipped when run again), and ``--report``
+to ``OUT/results.jsonl`` (finished jobs are skipped when run again; ``OUT/record.json``
+holds the command, commit and hardware), and ``--report``
 prints the table.
 
 Usage::
@@ -30,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from tcl_sb3.benchmark.jsonl_jobs import read_jsonl, run_jobs
+from tcl_sb3.benchmark.jsonl_jobs import read_jsonl, run_jobs, write_record
 from tcl_sb3.tcl.tcl import DEFAULT_LEARN_TIMESTEPS
 
 
@@ -134,6 +135,7 @@ def run(args: argparse.Namespace) -> None:
     """Run the jobs not in ``OUT/results.jsonl`` yet, appending each result."""
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
+    write_record(out / "record.json", "python benchmarks/custom_scenarios.py", sys.argv[1:])
     results = out / "results.jsonl"
     done = {(r["env_id"], r["seed"]) for r in read_jsonl(results)}
     jobs = [

@@ -38,7 +38,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from tcl_sb3.benchmark.jsonl_jobs import read_jsonl, run_jobs
+from tcl_sb3.benchmark.jsonl_jobs import read_jsonl, run_jobs, write_record
 
 #: The learners on offer (module, class): the constrained off-policy learners of tcl_sb3.
 #: ``SACLag-SB3`` is SACLag with SB3's own modules (actor, critics, Adam), the same functions
@@ -144,33 +144,6 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
     return {**job, "curve": curve, "wall_s": time.perf_counter() - start}
 
 
-def write_record(path: Path, argv: Sequence[str]) -> None:
-    """``OUT/record.json``: the command, the code's commit and the hardware (kept if present)."""
-    import subprocess
-
-    from tcl_sb3.benchmark.jobs import cpu_model, cpu_signature
-    from tcl_sb3.common.io import write_json_atomic
-
-    if path.exists():
-        return
-    try:
-        commit = subprocess.run(
-            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
-        ).stdout.strip()
-    except (OSError, subprocess.CalledProcessError):
-        commit = None
-    write_json_atomic(
-        path,
-        {
-            "command": "python benchmarks/sample_efficiency.py " + " ".join(argv),
-            "commit": commit,
-            "cpu": cpu_model(),
-            "cpu_signature": cpu_signature(),
-            "started_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
-        },
-    )
-
-
 def run(args: argparse.Namespace) -> None:
     import tcl_gym
     from tcl_sb3.benchmark.protocol import EnvProtocol
@@ -178,7 +151,7 @@ def run(args: argparse.Namespace) -> None:
     del tcl_gym
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    write_record(out / "record.json", argv=sys.argv[1:])
+    write_record(out / "record.json", "python benchmarks/sample_efficiency.py", sys.argv[1:])
     results = out / "curves.jsonl"
     done = {job_key(r) for r in read_jsonl(results)}
     jobs = [

@@ -2,13 +2,16 @@
 
 What ``benchmarks/sample_efficiency.py`` and ``benchmarks/custom_scenarios.py`` share: a
 results file that survives an interrupted run (finished jobs are skipped when the command
-runs again) and a ``spawn`` process pool, one job per worker process.
+runs again), a ``spawn`` process pool, one job per worker process, and the folder's
+``record.json`` (command, code commit, hardware).
 """
 
 from __future__ import annotations
 
 import json
 import multiprocessing
+import subprocess
+import time
 from collections.abc import Callable, Iterator, Sequence
 from pathlib import Path
 from typing import Any
@@ -46,4 +49,35 @@ def run_jobs(
             yield result
 
 
-__all__ = ["read_jsonl", "run_jobs"]
+def write_record(path: Path, command: str, argv: Sequence[str]) -> None:
+    """Write a results folder's ``record.json`` unless it exists: what made the results.
+
+    Args:
+        path: The record's path.
+        command: The command without its arguments (e.g. ``"python benchmarks/X.py"``).
+        argv: Its arguments.
+    """
+    from tcl_sb3.benchmark.jobs import cpu_model, cpu_signature
+    from tcl_sb3.common.io import write_json_atomic
+
+    if path.exists():
+        return
+    try:
+        commit: str | None = subprocess.run(
+            ["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True, check=True
+        ).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        commit = None
+    write_json_atomic(
+        path,
+        {
+            "command": " ".join([command, *argv]),
+            "commit": commit,
+            "cpu": cpu_model(),
+            "cpu_signature": cpu_signature(),
+            "started_at": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        },
+    )
+
+
+__all__ = ["read_jsonl", "run_jobs", "write_record"]
