@@ -326,6 +326,14 @@ def test_env_class_without_making_an_env() -> None:
         env_class("TCL/Moon-v0")
 
 
+@pytest.mark.parametrize("env_id", (*tcl_gym.ENV_IDS_2D, *tcl_gym.ENV_IDS_PANDA))
+def test_report_declarations_name_the_env_s_scenarios(env_id: str) -> None:
+    cls = tcl_gym.env_class(env_id)
+    assert cls.trajectory_scenario in cls.scenarios and cls.trajectory_scenario != "demo"
+    if cls.success_grid:  # the report's cells read these two keyword arguments
+        assert all(set(kwargs) <= {"object", "start_goal"} for kwargs in cls.scenarios.values())
+
+
 def _numeric_parameters(env_id: str) -> list[tuple[str, str]]:
     """``(name, annotation)`` of every number or number-tuple argument of the env class."""
     parameters = inspect.signature(tcl_gym.env_class(env_id).__init__).parameters

@@ -226,6 +226,15 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     #: The scenario whose random instances the decomposition correlations are measured in
     #: (paper Fig. corr), a name of ``scenarios``; ``None``: none declared.
     correlation_scenario: ClassVar[str | None] = None
+    #: The novel scenario whose episodes the benchmark report's trajectory figure draws
+    #: (paper Fig. comparison), a name of ``scenarios``; ``None``, or a scenario the
+    #: results lack: the first scenario of the results other than ``"demo"``.
+    trajectory_scenario: ClassVar[str | None] = None
+    #: Whether the benchmark report gives the task success of each test scenario as a
+    #: grid of objects x start-goal conditions (paper Fig. eval), read from the scenario's
+    #: ``object`` and ``start_goal`` keyword arguments (TrayCarry's; where a scenario
+    #: leaves one out, TrayCarry's default: the bar, ``"demo"``).
+    success_grid: ClassVar[bool] = False
     #: ``"module:Class"`` of the scripted constraint-respecting expert, built as
     #: ``Class(env)`` (:func:`tcl_gym.experts.make_expert`); ``None``: the env has none.
     scripted_expert: ClassVar[str | None] = None

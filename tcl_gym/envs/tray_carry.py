@@ -465,6 +465,8 @@ class TrayCarryEnv(TrayCarryTask, ConstrainedEnv):
         "demo", "bar-random", "T-demo", "T-random", "L-demo", "L-random",
     )  # fmt: skip
     correlation_scenario: ClassVar[str | None] = "bar-random"
+    trajectory_scenario: ClassVar[str | None] = "T-random"
+    success_grid: ClassVar[bool] = True
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},
         "bar-random": {"start_goal": "random"},

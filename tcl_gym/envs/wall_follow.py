@@ -409,6 +409,7 @@ class WallFollowEnv(WallFollowTask, ConstrainedEnv):
     _rebuilt_on_copy: ClassVar[tuple[str, ...]] = ("_space", "_body")
     test_scenarios: ClassVar[tuple[str, ...]] = ("sinusoidal",)
     correlation_scenario: ClassVar[str | None] = "sinusoidal"
+    trajectory_scenario: ClassVar[str | None] = "sinusoidal"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "demo": {},
         "sinusoidal": {"wall": "sinusoidal"},

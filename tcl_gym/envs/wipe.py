@@ -249,6 +249,7 @@ class WipeEnv(ConstrainedEnv):
     _rebuilt_on_copy: ClassVar[tuple[str, ...]] = ("_space", "_body")
     test_scenarios: ClassVar[tuple[str, ...]] = ("sinusoidal",)
     correlation_scenario: ClassVar[str | None] = "sinusoidal"
+    trajectory_scenario: ClassVar[str | None] = "sinusoidal"
     scripted_expert: ClassVar[str | None] = "tcl_gym.experts.wipe:WipeExpert"
     greedy_policy: ClassVar[str | None] = "tcl_gym.experts.wipe:WipeGreedy"
     constraint_variable_name: ClassVar[str | None] = "f_normal, contact force"

@@ -1,9 +1,10 @@
 """The benchmark report's figures (paper Figs. eval, comparison-violation, corr, comparison).
 
 :func:`write_figures` draws, with matplotlib's Agg renderer: TrayCarry task success per
-object x start-goal condition, goal completion and violation rate per env, the
-decomposition correlations per env and the paths of each method's policy in a novel
-scenario. Error bars are the sample standard deviation over seeds.
+object x start-goal condition (the env whose class declares ``success_grid``), goal
+completion and violation rate per env, the decomposition correlations per env and the
+paths of each method's policy in a novel scenario (the env class's
+``trajectory_scenario``). Error bars are the sample standard deviation over seeds.
 """
 
 from __future__ import annotations
@@ -16,9 +17,9 @@ import numpy as np
 
 from tcl_sb3.benchmark.protocol import REFERENCE_METHODS
 from tcl_sb3.benchmark.stats import (
-    TRAJECTORY_SCENARIOS,
     Results,
     Stat,
+    env_declaration,
     method_label,
     short_env,
     tray_cells,
@@ -85,8 +86,8 @@ def write_figures(results: Results, folder: Path) -> dict[str, Path]:
     folder.mkdir(parents=True, exist_ok=True)
     out: dict[str, Path] = {}
     methods = results.methods
-    tray = "TCL/TrayCarry-v0"
-    if tray in results.envs and results.ok:
+    tray = results.grid_env
+    if tray is not None and results.ok:
         cells = tray_cells(results, tray)
         fig = Figure(figsize=(max(6.0, 1.3 * len(cells) + 2), 3.6))
         ax = fig.subplots()
@@ -100,7 +101,7 @@ def write_figures(results: Results, folder: Path) -> dict[str, Path]:
         _grouped_bars(ax, [f"{o}\n{c}" for _, o, c in cells], series)
         ax.set_ylabel("task success (%)")
         ax.set_ylim(0, 105)
-        ax.set_title("TrayCarry: task success per object and start-goal condition")
+        ax.set_title(f"{short_env(tray)}: task success per object and start-goal condition")
         ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.0, 1.0))
         fig.tight_layout()
         out["task_success"] = _save(fig, folder / "task_success.png")
@@ -175,7 +176,7 @@ def _trajectory_panels(results: Results) -> list[tuple[str, str, str, int, list[
     panels = []
     for env_id in results.envs:
         names = results.scenarios(env_id)
-        preferred = TRAJECTORY_SCENARIOS.get(env_id)
+        preferred = env_declaration(env_id, "trajectory_scenario")
         novel = [n for n in names if n != "demo"]
         if not names:
             continue

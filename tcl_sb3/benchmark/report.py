@@ -58,9 +58,6 @@ from tcl_sb3.benchmark.store import load_results
 
 logger = logging.getLogger(__name__)
 
-#: The env whose object x start-goal cells get their own tables.
-TRAY = "TCL/TrayCarry-v0"
-
 
 # ---------------------------------------------------------------------- markdown tables
 def _table(header: Sequence[str], rows: Iterable[Sequence[str]]) -> list[str]:
@@ -111,13 +108,14 @@ def summary_table(results: Results) -> list[str]:
 
     def columns(env_id: str) -> list[str]:
         env = short_env(env_id)
-        tray = [f"{env} demo-like success", f"{env} random success"] if env_id == TRAY else []
+        grid = env_id == results.grid_env
+        tray = [f"{env} demo-like success", f"{env} random success"] if grid else []
         return [*tray, f"{env} success", f"{env} violation", "seeds"]
 
     def cells(m: str, env_id: str) -> list[str]:
         tray = (
-            [condition_success(results, m, c, TRAY).text() for c in ("demo", "random")]
-            if env_id == TRAY
+            [condition_success(results, m, c, env_id).text() for c in ("demo", "random")]
+            if env_id == results.grid_env
             else []
         )
         return [
@@ -134,22 +132,26 @@ def tray_success_table(results: Results) -> list[str]:
     """TrayCarry's task success per object x start-goal cell, one row per method.
 
     Args:
-        results: The results (with TrayCarry runs).
+        results: The results (with runs of an env whose class declares ``success_grid``,
+            :attr:`~tcl_sb3.benchmark.stats.Results.grid_env`).
 
     Returns:
-        The markdown table's lines.
+        The markdown table's lines (empty without such runs).
     """
-    cells = tray_cells(results, TRAY)
+    tray = results.grid_env
+    if tray is None:
+        return []
+    cells = tray_cells(results, tray)
     header = ["Method", *(f"{obj} / {cond}" for _, obj, cond in cells), "seeds", "failed"]
     rows = []
     for m in results.methods:
-        stats = [results.scenario_stat(m, TRAY, name, "task_success_rate") for name, _, _ in cells]
+        stats = [results.scenario_stat(m, tray, name, "task_success_rate") for name, _, _ in cells]
         rows.append(
             [
                 method_label(m),
                 *(s.text() for s in stats),
-                str(len(results.select(m, TRAY))),
-                str(results.n_failed(m, TRAY)),
+                str(len(results.select(m, tray))),
+                str(results.n_failed(m, tray)),
             ]
         )
     return _table(header, rows)
@@ -163,16 +165,20 @@ def margin_table(results: Results) -> list[str]:
 
     Returns:
         The lines (empty when no cell has a margin,
-        :func:`~tcl_sb3.benchmark.stats.margin_over_next_best`).
+        :func:`~tcl_sb3.benchmark.stats.margin_over_next_best`, or the results have no
+        :attr:`~tcl_sb3.benchmark.stats.Results.grid_env`).
     """
-    cells = tray_cells(results, TRAY)
-    margins = [margin_over_next_best(results, TRAY, name) for name, _, _ in cells]
+    tray = results.grid_env
+    if tray is None:
+        return []
+    cells = tray_cells(results, tray)
+    margins = [margin_over_next_best(results, tray, name) for name, _, _ in cells]
     if not any(margins):
         return []
     rivals = [
         method_label(m)
         for m in results.methods
-        if m != "tcl" and m not in REFERENCE_METHODS and results.select(m, TRAY)
+        if m != "tcl" and m not in REFERENCE_METHODS and results.select(m, tray)
     ]
     margin_row = [
         "-" if mg is None else f"{100 * mg[0]:+.1f} ({', '.join(method_label(m) for m in mg[1])})"
@@ -442,6 +448,7 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
         lines.append("")
     _budget_lines(results, lines)
 
+    tray = results.grid_env
     if results.envs:
         lines += ["## Summary", ""]
         lines.append(
@@ -449,16 +456,16 @@ def markdown_report(results: Results, figures: Mapping[str, Path] | None = None)
             "steps / all steps) per env: the mean over its test scenarios per seed, then over "
             "the seeds."
             + (
-                " TrayCarry's demo-like and random columns are the means over its objects "
-                "under that start-goal condition (seeds that ran all of its cells)."
-                if TRAY in results.envs
+                f" {short_env(tray)}'s demo-like and random columns are the means over its "
+                "objects under that start-goal condition (seeds that ran all of its cells)."
+                if tray is not None
                 else ""
             )
         )
         lines += ["", *summary_table(results), ""]
 
-    if TRAY in results.envs:
-        lines += ["## Task success on TrayCarry (paper Fig. eval)", ""]
+    if tray is not None:
+        lines += [f"## Task success on {short_env(tray)} (paper Fig. eval)", ""]
         lines.append(
             "Task success = goal reached with no violation. Objects x start-goal conditions; "
             "the demonstrations used the bar under the demo condition."

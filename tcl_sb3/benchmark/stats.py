@@ -17,6 +17,7 @@ from typing import Any
 
 import numpy as np
 
+from tcl_gym import ENV_IDS_2D, ENV_IDS_PANDA, env_class
 from tcl_sb3.baselines.registry import METHODS
 from tcl_sb3.benchmark.protocol import REFERENCE_METHODS
 
@@ -24,12 +25,6 @@ from tcl_sb3.benchmark.protocol import REFERENCE_METHODS
 #: their labels: the declarations of :data:`tcl_sb3.baselines.registry.METHODS`.
 METHOD_ORDER = tuple(METHODS)
 METHOD_LABELS = {name: spec.label for name, spec in METHODS.items()}
-#: The novel scenario drawn in the trajectory figure, per env (else the first non-"demo").
-TRAJECTORY_SCENARIOS = {
-    "TCL/TrayCarry-v0": "T-random",
-    "TCL/WallFollow-v0": "sinusoidal",
-    "TCL/Wipe-v0": "sinusoidal",
-}
 #: The metrics of a scenario, as (result key, column name).
 METRICS = (
     ("task_success_rate", "success"),
@@ -226,6 +221,11 @@ class Results:
         self.failed = [r for r in self.all if r.get("status") != "ok"]
         self.methods = order_methods(r["method"] for r in self.all)
         self.envs = _ordered_envs(r["env_id"] for r in self.all)
+        #: The first env whose class declares ``success_grid`` (TrayCarry): its object x
+        #: start-goal cells get their own tables and figure; ``None``: no such env.
+        self.grid_env: str | None = next(
+            (e for e in self.envs if env_declaration(e, "success_grid")), None
+        )
         budgets: dict[str, set[tuple[Any, ...]]] = defaultdict(set)
         for r in self.all:
             job = r.get("job", {})
@@ -301,13 +301,44 @@ class Results:
 
 
 def _ordered_envs(env_ids: Iterable[str]) -> list[str]:
+    """tcl_gym's envs in its order (the paper's, then the Panda ones), then the others sorted."""
     names = set(env_ids)
-    known = [e for e in TRAJECTORY_SCENARIOS if e in names]
+    known = [e for e in (*ENV_IDS_2D, *ENV_IDS_PANDA) if e in names]
     return [*known, *sorted(names - set(known))]
 
 
-def tray_cells(results: Results, env_id: str = "TCL/TrayCarry-v0") -> list[tuple[str, str, str]]:
-    """TrayCarry's (scenario, object, condition) cells, objects in order of appearance."""
+def env_declaration(env_id: str, name: str) -> Any:
+    """What an env's class declares for the report, e.g. its ``trajectory_scenario``.
+
+    The declarations are class attributes of :class:`tcl_gym.envs.base.ConstrainedEnv`.
+
+    Args:
+        env_id: The env id.
+        name: The class attribute.
+
+    Returns:
+        Its value; ``None`` for an id that is not registered or a class without it.
+    """
+    try:
+        return getattr(env_class(env_id), name, None)
+    except ValueError:
+        return None
+
+
+def tray_cells(results: Results, env_id: str | None = None) -> list[tuple[str, str, str]]:
+    """TrayCarry's (scenario, object, condition) cells, objects in order of appearance.
+
+    Args:
+        results: The results.
+        env_id: The env whose class declares ``success_grid`` (``None``: the results'
+            :attr:`~Results.grid_env`; no cell without one).
+
+    Returns:
+        The cells, scenarios in the results' order.
+    """
+    env_id = results.grid_env if env_id is None else env_id
+    if env_id is None:
+        return []
     cells = []
     for name in results.scenarios(env_id):
         kwargs = _scenario_kwargs(results, env_id, name)
@@ -367,7 +398,7 @@ def margin_over_next_best(
 
 
 def condition_success(
-    results: Results, method: str, condition: str, env_id: str = "TCL/TrayCarry-v0"
+    results: Results, method: str, condition: str, env_id: str | None = None
 ) -> Stat:
     """TrayCarry task success under one start-goal condition: the mean over its objects.
 
@@ -380,11 +411,14 @@ def condition_success(
         results: The results.
         method: The method.
         condition: A start-goal condition (``"demo"`` or ``"random"``).
-        env_id: The TrayCarry env.
+        env_id: The TrayCarry env (``None``: :attr:`Results.grid_env`).
 
     Returns:
         The statistics over the seeds.
     """
+    env_id = results.grid_env if env_id is None else env_id
+    if env_id is None:
+        return Stat.of([])
     names = [name for name, _, cond in tray_cells(results, env_id) if cond == condition]
     per_seed = []
     for r in results.select(method, env_id):
@@ -472,12 +506,12 @@ __all__ = [
     "METHOD_LABELS",
     "METHOD_ORDER",
     "METRICS",
-    "TRAJECTORY_SCENARIOS",
     "FailureCounts",
     "Results",
     "Stat",
     "combine_scenario_pieces",
     "condition_success",
+    "env_declaration",
     "failure_counts",
     "failure_split",
     "margin_over_next_best",

@@ -207,6 +207,7 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     """
 
     scripted_expert: ClassVar[str | None] = "tcl_gym.experts.panda_tray_carry:PandaTrayCarryExpert"
+    trajectory_scenario: ClassVar[str | None] = "random"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "random": {},
         "demo": {"start_goal": "demo"},

@@ -199,6 +199,7 @@ class PandaWallFollowEnv(WallFollowTask, PandaEnv):
       exactly (after ``reset(seed=)`` and mid-episode).
     """
 
+    trajectory_scenario: ClassVar[str | None] = "sinusoidal"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "sinusoidal": {},
         "sinusoidal-reverse": {"start_x": 0.4, "goal_x": -0.4},
