@@ -81,7 +81,7 @@ class PipelineConfig:
             relabelled demonstrations (0: none).
         cost_mode: How the transfer constrains the learned cost
             (:class:`~tcl_sb3.transfer.RewardDecompositionWrapper`): ``"indicator"``
-            (``1[c > xi]`` at a 1% per-step limit) or ``"raw"`` (``c - xi`` at 0).
+            (``1[c > xi]`` at a per-step limit of 0) or ``"raw"`` (``c - xi`` at 0).
         net_arch: Hidden layers of every network (the paper's (64, 64)).
         workers: Processes for the two independent trainings of steps 2-3 (1: in turn).
         tcl_kwargs: More :class:`~tcl_sb3.tcl.TCL` arguments (e.g. ``learning_starts``).

@@ -134,7 +134,9 @@ class RewardDecompositionWrapper(gym.Wrapper[Any, Any, Any, Any]):
             a callable on one (observation after the step, action) pair returning a number.
             ``None``: the env's reward.
         cost_mode: ``"indicator"`` (default) or ``"raw"`` (see above).
-        indicator_limit: The per-step limit of the ``"indicator"`` mode, in ``[0, 1]``.
+        indicator_limit: The per-step limit of the ``"indicator"`` mode, in ``[0, 1]``: the
+            tolerated share of steps the learned constraint flags (0.0: none, the paper's
+            "always in a valid state", as the true-cost reference of ``tcl bench``).
 
     Raises:
         ValueError: On an unknown ``cost_mode``, a limit outside ``[0, 1]``, or a
@@ -148,7 +150,7 @@ class RewardDecompositionWrapper(gym.Wrapper[Any, Any, Any, Any]):
         task_reward: TaskReward | None = None,
         *,
         cost_mode: CostMode = "indicator",
-        indicator_limit: float = 0.01,
+        indicator_limit: float = 0.0,
     ) -> None:
         super().__init__(env)
         if cost_mode not in COST_MODES:
@@ -260,7 +262,7 @@ def transfer(
     *,
     task_reward: TaskReward | None = None,
     cost_mode: CostMode = "indicator",
-    indicator_limit: float = 0.01,
+    indicator_limit: float = 0.0,
     demonstrations: Demonstrations | None = None,
     total_timesteps: int = 50_000,
     seed: int | None = None,
@@ -290,7 +292,8 @@ def transfer(
         env_kwargs: Its constructor arguments, e.g. ``{"wall": "sinusoidal"}``.
         task_reward: The new task reward (``None``: the env's reward).
         cost_mode: ``"indicator"`` (default) or ``"raw"``.
-        indicator_limit: The per-step limit of the ``"indicator"`` mode.
+        indicator_limit: The per-step limit of the ``"indicator"`` mode (see
+            :class:`RewardDecompositionWrapper`).
         demonstrations: Optional prior transitions (e.g. the demonstrations the constraint
             was learned from) that SACLag mixes into its minibatches, relabelled with the
             new task reward and the learned cost (the wrapper's

@@ -105,7 +105,7 @@ class Job:
     saclag_kwargs: Mapping[str, Any] = field(default_factory=dict, hash=False)
     demonstration_ratio: float = 0.0
     cost_mode: str = "indicator"
-    indicator_limit: float = 0.01
+    indicator_limit: float = 0.0
     true_cost_limit: float = 0.0
     correlation_scenario: str | None = None
     correlation_scenarios: int = 0

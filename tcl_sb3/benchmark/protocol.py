@@ -142,7 +142,7 @@ class Protocol:
     eval_seed: int = 10_000
     transfer_demonstration_ratio: float = 0.25
     cost_mode: CostMode = "indicator"
-    indicator_limit: float = 0.01
+    indicator_limit: float = 0.0
     true_cost_limit: float = 0.0
     saclag_kwargs: Mapping[str, Any] = field(default_factory=dict, hash=False)
     method_kwargs: Mapping[str, Mapping[str, Any]] = field(default_factory=dict, hash=False)
