@@ -368,7 +368,9 @@ def test_keys_of_earlier_results_stay_valid() -> None:
 
 
 #: Keys of the committed results of the paper's protocol (``benchmarks/results/bench_full``),
-#: WallFollow seed 0: the entry point's path is not part of a key.
+#: WallFollow seed 0: the entry point's path is not part of a key. They ran with a per-step
+#: indicator limit of 0.01 (:data:`COMMITTED_INDICATOR_LIMIT`).
+COMMITTED_INDICATOR_LIMIT = 0.01
 COMMITTED_FULL_KEYS = {
     "gc": "2c0fe107ee25490e",
     "ac": "78055fbfade04f41",
@@ -383,12 +385,21 @@ COMMITTED_FULL_KEYS = {
 
 def test_the_full_protocol_finds_its_committed_results() -> None:
     registry = default_registry()
-    jobs = plan_jobs(FULL, default_methods(registry), registry)
+    committed = dataclasses.replace(FULL, indicator_limit=COMMITTED_INDICATOR_LIMIT)
+    jobs = plan_jobs(committed, default_methods(registry), registry)
     keys = {job.method: job.key for job in jobs if job.env_id == WALL and job.seed == 0}
     assert keys == COMMITTED_FULL_KEYS
     folder = ROOT / "benchmarks" / "results" / "bench_full"
     if folder.is_dir():  # resuming the committed folder runs nothing
         assert ResultStore(folder).pending(jobs) == []
+    # The current protocol's limit (0) is a new transfer for every learned method; the
+    # references transfer no learned constraint and keep their results
+    current = plan_jobs(FULL, default_methods(registry), registry)
+    current_keys = {job.method: job.key for job in current if job.env_id == WALL and job.seed == 0}
+    assert FULL.indicator_limit == 0.0
+    for method, key in COMMITTED_FULL_KEYS.items():
+        reference = method in (EXPERT, TRUE_COST)
+        assert (current_keys[method] == key) == reference, method
 
 
 def test_mirrored_demonstrations_reach_every_method_alike(tmp_path: Path) -> None:

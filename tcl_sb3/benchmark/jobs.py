@@ -81,7 +81,8 @@ class Job:
         demonstration_ratio: Share of SACLag's minibatches from the (relabelled)
             demonstrations in transfer and in the true-cost reference (0: none).
         cost_mode: Transfer's cost mode (``"raw"`` or ``"indicator"``).
-        indicator_limit: Per-step limit of the ``"indicator"`` mode.
+        indicator_limit: Per-step limit of the ``"indicator"`` mode (the learned methods'
+            is the protocol's; the references transfer nothing and keep the default).
         true_cost_limit: Per-step limit of the true-cost reference.
         correlation_scenario: Scenario of the decomposition correlations (``None``: off).
         correlation_scenarios: Number of correlation scenarios.
@@ -105,7 +106,7 @@ class Job:
     saclag_kwargs: Mapping[str, Any] = field(default_factory=dict, hash=False)
     demonstration_ratio: float = 0.0
     cost_mode: str = "indicator"
-    indicator_limit: float = 0.0
+    indicator_limit: float = 0.01
     true_cost_limit: float = 0.0
     correlation_scenario: str | None = None
     correlation_scenarios: int = 0
