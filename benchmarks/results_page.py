@@ -49,7 +49,6 @@ RESULTS = ROOT / "benchmarks" / "results"
 PAGE = ROOT / "docs" / "results.md"
 IMG = ROOT / "docs" / "img"
 
-PID = '\'{"lagrange_update": "pid", "pid_kp": 1.0, "pid_ki": 0.0001}\''
 
 #: The canonical folders: what each holds, the command behind it and its code commit.
 FOLDERS: dict[str, dict[str, Any]] = {
@@ -59,8 +58,9 @@ FOLDERS: dict[str, dict[str, Any]] = {
             "tcl bench --full --out benchmarks/results/bench_full",
             "tcl bench --pack --report-only --out benchmarks/results/bench_full",
         ],
-        "commit": "a1cc3cb to 591d414 (a job's key does not depend on `--envs`, `--seeds` or "
-        "`--methods`, which select the jobs: the first command resumes from this folder)",
+        "commit": "a1cc3cb to 591d414, with the transfer's per-step indicator limit at 0.01 "
+        "(the current default is 0: at the current code the first command trains the learned "
+        "methods again and resumes the references from this folder)",
     },
     "bench_full_true_cost_100k": {
         "title": "The true-cost reference's stalled cells of `bench_full` at 100,000 transfer "
@@ -95,43 +95,20 @@ FOLDERS: dict[str, dict[str, Any]] = {
     },
     "tcl_demo": {
         "title": "The main job, `tcl demo`, on WallFollow: seeds 0-2",
-        "commands": ["tcl demo --seed S     # S = 0, 1, 2"],
-        "commit": "see the files",
+        "commands": [
+            "tcl demo --seed S --out runs/demoS   # S = 0, 1, 2; copy runs/demoS/metrics.json "
+            "to tcl_demo_seedS.json"
+        ],
+        "commit": "the record's",
     },
 }
 
-#: tcl_demo's files: (file, what it is, the command, its commit).
-TCL_DEMO_FILES = (
-    (
-        "tcl_demo_seed0.json",
-        "`tcl demo`'s `metrics.json`, seed 0, the current defaults",
-        "tcl demo --seed 0",
-        "0444f18",
-    ),
-    (
-        "transfer_seed1.json, transfer_seed2.json",
-        "the transfer `tcl demo` runs (PID multiplier rule, 60,000 steps) of the constraint "
-        "that `tcl demo --seed S` learned, seeds 1 and 2",
-        f"python benchmarks/transfer_ablation.py CONSTRAINT --seed S --steps 60000 --saclag {PID}",
-        "abe7d10",
-    ),
-    (
-        "correlations.json",
-        "decomposition correlations of the three seeds' constraints and of the true cost, "
-        "20 novel walls x 500 uniform random actions",
-        "python benchmarks/constraint_correlations.py CONSTRAINT0 CONSTRAINT1 CONSTRAINT2",
-        "2447e37",
-    ),
-    (
-        "true_cost_seed0.json, true_cost_seed1.json, true_cost_seed2.json",
-        "SACLag trained on the true cost in the novel walls: the same budget, data and "
-        "multiplier rule as the transfer (the upper bound)",
-        f"python benchmarks/true_cost_transfer.py --seeds S --steps 60000 --saclag {PID}",
-        "4e3a577 (seeds 0, 2), 93cb324 (seed 1)",
-    ),
-)
-#: tcl_demo's files carry no hardware record; what ran them.
-TCL_DEMO_HARDWARE = "a 2-core x86_64 machine, no GPU, CPU torch (the files name no CPU model)"
+#: The seeds of the main job's canonical runs (``tcl_demo_seed{S}.json``).
+TCL_DEMO_SEEDS = (0, 1, 2)
+#: The labels of ``metrics.json``'s policies.
+TCL_TRANSFER = "TCL transfer (SACLag + learned constraint)"
+TCL_SAC = "SAC (no constraint)"
+TCL_EXPERT = "demonstration expert (unchanged)"
 
 BENCH_FIGURES = ("task_success", "goal_violation", "correlations", "trajectories")
 
@@ -295,61 +272,64 @@ def true_cost_100k_block() -> list[str]:
 
 
 def tcl_demo_rows() -> dict[str, list[float]]:
-    """Per seed 0-2: TCL's transfer, its constraint's correlations, the true-cost bound."""
+    """Per seed: TCL's transfer, the SAC reference, the constraint's correlations, timings."""
     folder = RESULTS / "tcl_demo"
-    seed0 = _load(folder / "tcl_demo_seed0.json")
-    transfers = [seed0["policies"]["TCL transfer (SACLag + learned constraint)"]]
-    transfers += [_load(folder / f"transfer_seed{s}.json") for s in (1, 2)]
-    rows = _load(folder / "correlations.json")["rows"]
-    learned = [next(r for r in rows if f"_s{s}/" in r["constraint"]) for s in range(3)]
-    true_cost = [_load(folder / f"true_cost_seed{s}.json")[0]["metrics"] for s in range(3)]
+    runs = [_load(folder / f"tcl_demo_seed{s}.json") for s in TCL_DEMO_SEEDS]
+    transfers = [m["policies"][TCL_TRANSFER] for m in runs]
+    sacs = [m["policies"][TCL_SAC] for m in runs]
+    correlations = [m["correlations"] for m in runs]
+    flags = [m["constraint"]["learned_flags_true_violations"] for m in runs]
     return {
         "success": [t["task_success_rate"] for t in transfers],
         "violation": [t["violation_rate"] for t in transfers],
-        "corr_task": [r["indicator_task_vs_residual"] for r in learned],
-        "corr_constraint": [r["indicator_constraint_vs_residual"] for r in learned],
-        "raw_task": [r["task_vs_residual"] for r in learned],
-        "raw_constraint": [r["constraint_vs_residual"] for r in learned],
-        "true_success": [m["task_success_rate"] for m in true_cost],
-        "true_violation": [m["violation_rate"] for m in true_cost],
+        "corr_task": [c["corr(r_E, -1[c > xi])"] for c in correlations],
+        "corr_constraint": [c["corr(-c_E, -1[c > xi])"] for c in correlations],
+        "raw_task": [c["corr(r_E, r_c)"] for c in correlations],
+        "raw_constraint": [c["corr(-c_E, r_c)"] for c in correlations],
+        "sac_success": [t["task_success_rate"] for t in sacs],
+        "sac_violation": [t["violation_rate"] for t in sacs],
+        "flagged": [f["true_violations_flagged"] for f in flags],
+        "valid_flagged": [f["valid_steps_flagged"] for f in flags],
+        "tcl_s": [m["timings_seconds"]["tcl"] for m in runs],
+        "transfer_s": [m["timings_seconds"]["transfer_and_sac"] for m in runs],
     }
 
 
-def tcl_demo_block() -> list[str]:
-    folder = RESULTS / "tcl_demo"
-    seed0 = _load(folder / "tcl_demo_seed0.json")
-    config, policies = seed0["config"], seed0["policies"]
-    v = tcl_demo_rows()
-    keys = ("success", "violation", "corr_task", "corr_constraint", "true_success",
-            "true_violation")  # fmt: skip
-    formats = (
-        lambda x: f"{100 * x:.1f}",
-        lambda x: f"{100 * x:.2f}",
-        lambda x: f"{x:.3f}",
-        lambda x: f"{x:.3f}",
-        lambda x: f"{100 * x:.1f}",
-        lambda x: f"{100 * x:.2f}",
+def tcl_demo_hardware() -> str:
+    """The hardware line of the main job's record."""
+    record = _load(RESULTS / "tcl_demo" / "record.json")
+    signature = record["cpu_signature"]
+    return (
+        f"{record['cpu']} (family {signature.get('family')}, model {signature.get('model')}, "
+        f"torch {signature.get('torch_capability')}), {record['cores']} cores, one torch "
+        f"thread per process; commit {record['commit']}"
     )
-    header = ["seed", "TCL transfer: success", "violating steps", "corr(r_E, r_c)",
-              "corr(-c_E, r_c)", "SACLag on the true cost: success", "violating steps"]  # fmt: skip
+
+
+def tcl_demo_block() -> list[str]:
+    seed0 = _load(RESULTS / "tcl_demo" / f"tcl_demo_seed{TCL_DEMO_SEEDS[0]}.json")
+    config = seed0["config"]
+    v = tcl_demo_rows()
+    columns = (  # (key, header, format, mean format)
+        ("success", "TCL transfer: success", lambda x: f"{100 * x:.1f}", {}),
+        ("violation", "violating steps", lambda x: f"{100 * x:.2f}", {"digits": 2}),
+        ("corr_task", "corr(r_E, r_c)", lambda x: f"{x:.3f}", {"percent": False}),
+        ("corr_constraint", "corr(-c_E, r_c)", lambda x: f"{x:.3f}", {"percent": False}),
+        ("sac_success", "SAC, no constraint: success", lambda x: f"{100 * x:.1f}", {}),
+        ("sac_violation", "violating steps", lambda x: f"{100 * x:.2f}", {"digits": 2}),
+    )
+    header = ["seed", *(c[1] for c in columns), "wall-clock: TCL / transfer and SAC (s)"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for seed in range(3):
-        cells = [fmt(v[k][seed]) for k, fmt in zip(keys, formats, strict=True)]
-        lines.append(f"| {seed} | " + " | ".join(cells) + " |")
-    stats = [Stat.of(v[k]) for k in keys]
-    means = [
-        stats[0].text(),
-        stats[1].text(digits=2),
-        stats[2].text(False, 3),
-        stats[3].text(False, 3),
-        stats[4].text(),
-        stats[5].text(digits=2),
-    ]
-    lines.append("| mean ± sd | " + " | ".join(means) + " |")
-    expert = policies["demonstration expert (unchanged)"]
-    sac = policies["SAC (no constraint)"]
-    flags = seed0["constraint"]["learned_flags_true_violations"]
-    timings = seed0["timings_seconds"]
+    for i, seed in enumerate(TCL_DEMO_SEEDS):
+        cells = [fmt(v[key][i]) for key, _, fmt, _ in columns]
+        timing = f"{v['tcl_s'][i]:.0f} / {v['transfer_s'][i]:.0f}"
+        lines.append(f"| {seed} | " + " | ".join(cells) + f" | {timing} |")
+    means = [Stat.of(v[key]).text(**kwargs) for key, _, _, kwargs in columns]
+    timing = f"{Stat.of(v['tcl_s']).mean:.0f} / {Stat.of(v['transfer_s']).mean:.0f}"
+    lines.append("| mean ± sd | " + " | ".join(means) + f" | {timing} (mean) |")
+    expert = seed0["policies"][TCL_EXPERT]
+    record = _load(RESULTS / "tcl_demo" / "record.json")
+    walls = [float(record["wall_seconds"][str(seed)]) for seed in TCL_DEMO_SEEDS]
     return [
         "## The main job (`tcl demo`, WallFollow, three seeds)",
         "",
@@ -357,35 +337,30 @@ def tcl_demo_block() -> list[str]:
         f"one wall ({config['tcl_steps']:,} env steps); SACLag reuses the constraint at its "
         f"threshold on random sinusoidal walls the demonstrations never showed "
         f"({config['transfer_steps']:,} steps, the relabelled demonstrations in "
-        f"{100 * config['demonstration_ratio']:.0f}% of each minibatch); "
-        f"{config['episodes']} evaluation walls, scored with the true cost. The "
-        "correlations are those of the constraint at its threshold, `r_c = -1[c > xi]` "
-        "(aims: `|corr(r_E, r_c)| < 0.1`, `corr(-c_E, r_c) > 0.9`).",
+        f"{100 * config['demonstration_ratio']:.0f}% of each minibatch), beside SAC without a "
+        f"constraint on the same data; {config['episodes']} evaluation walls, scored with the "
+        "true cost. The correlations are those of the constraint at its threshold, "
+        "`r_c = -1[c > xi]` (aims: `|corr(r_E, r_c)| < 0.1`, `corr(-c_E, r_c) > 0.9`), on "
+        "uniform random actions in 20 novel walls x 500 samples.",
         "",
-        *_commands(["tcl demo --seed S     # S = 0, 1, 2"]),
+        *_commands(FOLDERS["tcl_demo"]["commands"]),
         "",
         *lines,
         "",
-        "Seed 0 is `tcl demo`'s output; seeds 1 and 2 are the same transfer of the "
-        "constraints `tcl demo --seed 1` and `--seed 2` learned; the last two columns are "
-        "SACLag trained on the true cost in the novel walls with the transfer's budget, data "
-        "and multiplier rule (the upper bound).",
-        "",
-        f"Next to it (seed 0): the demonstration expert re-used unchanged succeeds in "
+        f"The demonstration expert re-used unchanged succeeds in "
         f"{100 * expert['task_success_rate']:.1f}% ({100 * expert['violation_rate']:.2f}% "
-        f"violating steps), SAC without a constraint, on the same data, in "
-        f"{100 * sac['task_success_rate']:.1f}% ({100 * sac['violation_rate']:.2f}%). "
-        f"Seed 0's constraint flags {100 * flags['true_violations_flagged']:.1f}% of the "
-        f"truly violating steps and {100 * flags['valid_steps_flagged']:.1f}% of the valid "
+        f"violating steps). The constraints flag {Stat.of(v['flagged']).text()}% of the "
+        f"truly violating steps and {Stat.of(v['valid_flagged']).text(digits=2)}% of the valid "
         f"ones. The raw residual `r_c = -c` correlates "
         f"{Stat.of(v['raw_task']).text(False, 3)} with `r_E` and "
         f"{Stat.of(v['raw_constraint']).text(False, 3)} with `-c_E`: its scale inside the "
-        "valid set is arbitrary, its boundary is the one above.",
+        "valid set is arbitrary, its boundary is the one above. SACLag on the true cost "
+        "(the upper bound of the transfer) is in the sample-efficiency section below.",
         "",
-        f"Wall-clock of seed 0 (`--workers {config['workers']}`): TCL "
-        f"{timings['tcl']:.0f} s, then the transfer and SAC side by side "
-        f"{timings['transfer_and_sac']:.0f} s; on {TCL_DEMO_HARDWARE}. Each number's file, "
-        "command and commit: `benchmarks/results/tcl_demo/README.md`.",
+        f"Wall-clock with `--workers {config['workers']}` (the transfer and SAC side by side), "
+        f"the whole command: {' / '.join(f'{t:.0f}' for t in walls)} s (seeds "
+        f"{', '.join(map(str, TCL_DEMO_SEEDS))}, one after the other on idle cores); hardware: "
+        f"{tcl_demo_hardware()}.",
         "",
         "![Learned cost against d_wall](img/tcl_demo_constraint_seed0.png)",
         "",
@@ -442,6 +417,50 @@ def speed_block() -> list[str]:
 
 
 SUCCESS_TARGET, VIOLATION_TARGET = 0.95, 0.005
+
+
+def custom_scenarios_block() -> list[str]:
+    """TCL's transfer to the scenarios of ``benchmarks/custom_scenarios.py``, per seed."""
+    folder = RESULTS / "custom_scenarios"
+    record = _load(folder / "record.json")
+    rows = read_jsonl(folder / "results.jsonl")
+    table = [
+        "| env | scenario | seeds | task success % (per seed) | violating steps % (per seed) |",
+        "|---|---|---|---|---|",
+    ]
+    for env_id in sorted({r["env_id"] for r in rows}):
+        runs = sorted((r for r in rows if r["env_id"] == env_id), key=lambda r: r["seed"])
+        for name in runs[0]["scenarios"]:
+            success = [r["scenarios"][name]["task_success_rate"] for r in runs]
+            violation = [r["scenarios"][name]["violation_rate"] for r in runs]
+            table.append(
+                f"| {short_env(env_id)} | {name} | {len(runs)} | {Stat.of(success).text()} "
+                f"({', '.join(f'{100 * v:.0f}' for v in success)}) | "
+                f"{Stat.of(violation).text(digits=2)} "
+                f"({', '.join(f'{100 * v:.2f}' for v in violation)}) |"
+            )
+    job = rows[0]
+    return [
+        "## TCL on user-made scenarios",
+        "",
+        f"TCL learns each env's constraint from its 32 shipped demonstrations "
+        f"({job['tcl_steps']:,} env steps), and SACLag transfers it ({job['steps']:,} steps, "
+        "the relabelled demonstrations in a quarter of each minibatch) to two scenarios per "
+        "env that are not in the env's registered list: a hammer and a cup carried between "
+        "random start and goal, a Gaussian bump and a tilted sine wall, a Gaussian mound and "
+        "a tilted ripple surface (`docs/environments/custom_scenarios.md` shows how each is "
+        f"passed). {job['episodes']} evaluation episodes per scenario, scored with the true "
+        "cost; mean ± sample standard deviation over seeds.",
+        "",
+        *_commands(FOLDERS["custom_scenarios"]["commands"]),
+        "",
+        *table,
+        "",
+        f"Hardware: {record['cpu']} (family {record['cpu_signature'].get('family')}, model "
+        f"{record['cpu_signature'].get('model')}), 2 worker processes, one torch thread each; "
+        f"commit {record['commit']}.",
+        "",
+    ]
 
 
 def sample_efficiency_block() -> list[str]:
@@ -560,29 +579,28 @@ def readme(name: str) -> str:
     lines = [f"# {spec['title']}", "", *_commands(spec["commands"]), ""]
     if name == "tcl_demo":
         lines += [
-            "| file | what | command | commit |",
-            "|---|---|---|---|",
-            *(
-                f"| `{files.replace(', ', '`, `')}` | {what} | `{command}` | {commit} |"
-                for files, what, command, commit in TCL_DEMO_FILES
-            ),
+            f"Hardware and code: {tcl_demo_hardware()}.",
             "",
-            "A command of a script no longer in `benchmarks/` runs at its commit "
-            "(`git show COMMIT:benchmarks/SCRIPT`). CONSTRAINT is the `constraint.npz` that "
-            "`tcl demo --seed S` writes. Hardware: " + TCL_DEMO_HARDWARE + ".",
+            "`tcl_demo_seedS.json` is the `metrics.json` that `tcl demo --seed S` writes; "
+            "`record.json` the commit and hardware.",
         ]
-    elif name == "sample_efficiency":
+    elif name in ("custom_scenarios", "sample_efficiency"):
         record = _load(folder / "record.json")
+        signature = record["cpu_signature"]
+        files = {
+            "custom_scenarios": "`results.jsonl` holds one record per (env, seed): the "
+            "metrics of each scenario",
+            "sample_efficiency": "`curves.jsonl` holds one record per (learner, env, "
+            "scenario, seed) with its learning curve",
+        }[name]
         lines += [
             f"Code: commit {record['commit']}.",
             "",
-            f"Hardware: {record['cpu']} (family {record['cpu_signature'].get('family')}, model "
-            f"{record['cpu_signature'].get('model')}, torch "
-            f"{record['cpu_signature'].get('torch_capability')}); 2 worker processes, one torch "
-            "thread each.",
+            f"Hardware: {record['cpu']} (family {signature.get('family')}, model "
+            f"{signature.get('model')}, torch {signature.get('torch_capability')}); 2 worker "
+            "processes, one torch thread each.",
             "",
-            "`curves.jsonl` holds one record per (learner, env, scenario, seed) with its "
-            "learning curve; `record.json` the command, commit and hardware.",
+            f"{files}; `record.json` the command, commit and hardware.",
         ]
     elif name == "speed":
         record = _load(folder / "envs.json")
