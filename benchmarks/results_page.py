@@ -93,6 +93,16 @@ FOLDERS: dict[str, dict[str, Any]] = {
         ],
         "commit": "the record's",
     },
+    "custom_scenarios": {
+        "title": "TCL's constraint on user-made scenarios (objects, walls and surfaces)",
+        "commands": [
+            "python benchmarks/custom_scenarios.py --out benchmarks/results/custom_scenarios "
+            "--seeds 0 1",
+            "python benchmarks/custom_scenarios.py --out benchmarks/results/custom_scenarios "
+            "--report",
+        ],
+        "commit": "the record's",
+    },
     "tcl_demo": {
         "title": "The main job, `tcl demo`, on WallFollow: seeds 0-2",
         "commands": [
@@ -563,6 +573,7 @@ def page() -> str:
         *bench_full_block(),
         *true_cost_100k_block(),
         *tcl_demo_block(),
+        *custom_scenarios_block(),
         *sample_efficiency_block(),
         *learner_speed_block(),
         *speed_block(),
