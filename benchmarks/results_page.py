@@ -99,6 +99,8 @@ FOLDERS: dict[str, dict[str, Any]] = {
             "python benchmarks/custom_scenarios.py --out benchmarks/results/custom_scenarios "
             "--seeds 0 1",
             "python benchmarks/custom_scenarios.py --out benchmarks/results/custom_scenarios "
+            "--envs TCL/WallFollow-v0 TCL/Wipe-v0 --seeds 2",
+            "python benchmarks/custom_scenarios.py --out benchmarks/results/custom_scenarios "
             "--report",
         ],
         "commit": "the record's",
@@ -468,7 +470,8 @@ def custom_scenarios_block() -> list[str]:
         "",
         f"Hardware: {record['cpu']} (family {record['cpu_signature'].get('family')}, model "
         f"{record['cpu_signature'].get('model')}), 2 worker processes, one torch thread each; "
-        f"commit {record['commit']}.",
+        f"commit {record['commit']} (seed 2: commit 74883a6, the same library "
+        "code).",
         "",
     ]
 
