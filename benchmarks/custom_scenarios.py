@@ -31,7 +31,13 @@ from typing import Any
 
 import numpy as np
 
-from tcl_sb3.benchmark.jsonl_jobs import read_jsonl, run_jobs, write_record
+from tcl_sb3.benchmark.jsonl_jobs import (
+    add_job_arguments,
+    read_jsonl,
+    run_jobs,
+    run_or_report,
+    write_record,
+)
 from tcl_sb3.tcl.tcl import DEFAULT_LEARN_TIMESTEPS
 
 
@@ -187,14 +193,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--tcl-steps", type=int, default=DEFAULT_LEARN_TIMESTEPS)
     parser.add_argument("--steps", type=int, default=50_000, help="transfer env steps")
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--report", action="store_true", help="only report OUT/results.jsonl")
-    args = parser.parse_args(argv)
-    if args.report:
-        report(args)
-    else:
-        run(args)
-    return 0
+    add_job_arguments(parser, "results.jsonl")
+    return run_or_report(parser.parse_args(argv), run, report)
 
 
 if __name__ == "__main__":

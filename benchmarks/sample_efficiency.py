@@ -38,7 +38,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from tcl_sb3.benchmark.jsonl_jobs import read_jsonl, run_jobs, write_record
+from tcl_sb3.benchmark.jsonl_jobs import (
+    add_job_arguments,
+    read_jsonl,
+    run_jobs,
+    run_or_report,
+    write_record,
+)
 
 #: The learners on offer (module, class): the constrained off-policy learners of tcl_sb3.
 #: ``SACLag-SB3`` is SACLag with SB3's own modules (actor, critics, Adam), the same functions
@@ -259,15 +265,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--steps", type=int, default=50_000)
     parser.add_argument("--eval-every", type=int, default=5_000)
     parser.add_argument("--episodes", type=int, default=100)
-    parser.add_argument("--workers", type=int, default=2)
-    parser.add_argument("--report", action="store_true", help="only report OUT/curves.jsonl")
+    add_job_arguments(parser, "curves.jsonl")
     parser.add_argument("--figure", help="with --report: write the figure to this PNG")
-    args = parser.parse_args(argv)
-    if args.report:
-        report(args)
-    else:
-        run(args)
-    return 0
+    return run_or_report(parser.parse_args(argv), run, report)
 
 
 if __name__ == "__main__":

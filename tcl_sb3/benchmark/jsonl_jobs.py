@@ -2,12 +2,14 @@
 
 What ``benchmarks/sample_efficiency.py`` and ``benchmarks/custom_scenarios.py`` share: a
 results file that survives an interrupted run (finished jobs are skipped when the command
-runs again), a ``spawn`` process pool, one job per worker process, and the folder's
-``record.json`` (command, code commit, hardware).
+runs again), a ``spawn`` process pool, one job per worker process, the folder's
+``record.json`` (command, code commit, hardware), and the command line's ``--workers`` and
+``--report``.
 """
 
 from __future__ import annotations
 
+import argparse
 import json
 import multiprocessing
 import subprocess
@@ -80,4 +82,37 @@ def write_record(path: Path, command: str, argv: Sequence[str]) -> None:
     )
 
 
-__all__ = ["read_jsonl", "run_jobs", "write_record"]
+def add_job_arguments(parser: argparse.ArgumentParser, results: str) -> None:
+    """Add ``--workers`` (worker processes, 2) and ``--report`` to a command's options.
+
+    Args:
+        parser: The command's parser.
+        results: The name of the results file in ``--out`` (``--report``'s help).
+    """
+    parser.add_argument("--workers", type=int, default=2)
+    parser.add_argument("--report", action="store_true", help=f"only report OUT/{results}")
+
+
+def run_or_report(
+    args: argparse.Namespace,
+    run: Callable[[argparse.Namespace], None],
+    report: Callable[[argparse.Namespace], None],
+) -> int:
+    """Call ``report(args)`` with ``--report``, else ``run(args)``.
+
+    Args:
+        args: The parsed command line (with :func:`add_job_arguments`' options).
+        run: Runs the jobs not in the results file yet.
+        report: Reports the results file.
+
+    Returns:
+        The command's exit status, 0.
+    """
+    if args.report:
+        report(args)
+    else:
+        run(args)
+    return 0
+
+
+__all__ = ["add_job_arguments", "read_jsonl", "run_jobs", "run_or_report", "write_record"]
