@@ -6,14 +6,19 @@ from typing import Any, Protocol
 
 
 class Policy(Protocol):
-    """Anything with SB3's ``predict`` (SB3 models, ``tcl_gym`` scripted policies)."""
+    """Anything with SB3's ``predict`` (SB3 models, ``tcl_gym`` scripted policies).
+
+    The protocol asks only that ``state``, ``episode_start`` and ``deterministic`` have
+    defaults (``...``), not what they are: an SB3 model's ``deterministic`` defaults to
+    ``False``, a scripted policy's to ``True``.
+    """
 
     def predict(
         self,
         observation: Any,
-        state: Any = None,
-        episode_start: Any = None,
-        deterministic: bool = True,
+        state: Any = ...,
+        episode_start: Any = ...,
+        deterministic: bool = ...,
     ) -> tuple[Any, Any]:
         """Actions for a batch of observations."""
         ...
