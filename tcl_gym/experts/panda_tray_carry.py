@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from tcl_gym.experts.base import ScriptedPolicy
 from tcl_gym.experts.tray_carry import TrayCarryExpert
+
+#: The arguments of :class:`TrayCarryExpert` that ``**kwargs`` passes on (the others are
+#: this expert's own, with the Panda's defaults).
+_PASSED_ON = (
+    "max_tilt_deg",
+    "rock_gain",
+    "rock_rate_gain",
+    "rock_deadband_deg",
+    "brake_fraction",
+    "position_gain",
+)
 
 
 class PandaTrayCarryExpert(TrayCarryExpert):
@@ -56,14 +65,32 @@ class PandaTrayCarryExpert(TrayCarryExpert):
         velocity_gain: float = 4.0,
         **kwargs: Any,
     ) -> None:
-        base = env.unwrapped
+        base: Any = env.unwrapped
         if type(base).__name__ != "PandaTrayCarryEnv":
             raise ValueError(
                 f"PandaTrayCarryExpert controls TCL/PandaTrayCarry-v0, got {type(base).__name__}."
             )
-        # TrayCarryExpert's constructor checks for the 2D env; set up as it would.
-        ScriptedPolicy.__init__(self, env)
-        consts: Any = base
+        unknown = sorted(set(kwargs) - set(_PASSED_ON))
+        if unknown:
+            raise ValueError(f"PandaTrayCarryExpert: unknown arguments {unknown}.")
+        # The tilt PD's gains are given per N m/rad of the controller's tilt spring; the
+        # 2D expert takes them in N m/rad.
+        stiffness = float(base.tilt_stiffness)
+        super().__init__(
+            env,
+            tilt_gain=tilt_gain * stiffness,
+            tilt_rate_gain=tilt_rate_gain * stiffness,
+            max_accel=max_accel,
+            max_speed=max_speed,
+            max_jerk=max_jerk,
+            tip_margin_deg=tip_margin_deg,
+            velocity_gain=velocity_gain,
+            **kwargs,
+        )
+
+    def _read_constants(self) -> None:
+        """Read the Panda's constants: the arm's inertia, the controller's gains."""
+        consts: Any = self.env
         self._rail_mass = consts.rail_mass
         self.object_mass = float(consts.object_shape.mass)
         self.g = float(consts.gravity)
@@ -72,22 +99,6 @@ class PandaTrayCarryExpert(TrayCarryExpert):
         self.stiffness = float(consts.tilt_stiffness)
         self.dt = float(consts.dt)
         self.max_force, self.max_torque = float(consts.max_force), float(consts.max_torque)
-        self.max_accel = max_accel
-        self.max_speed = max_speed
-        self.max_jerk = max_jerk
-        self.velocity_gain = velocity_gain
-        self.max_tilt = math.radians(kwargs.pop("max_tilt_deg", 12.0))
-        back, fwd = tip_margin_deg if isinstance(tip_margin_deg, tuple) else (tip_margin_deg,) * 2
-        self.tip_margin = (math.radians(back), math.radians(fwd))
-        self.tilt_gain = tilt_gain * self.stiffness
-        self.tilt_rate_gain = tilt_rate_gain * self.stiffness
-        self.rock_gain = kwargs.pop("rock_gain", 1.0)
-        self.rock_rate_gain = kwargs.pop("rock_rate_gain", 0.05)
-        self.rock_deadband = math.radians(kwargs.pop("rock_deadband_deg", 1.0))
-        self.brake_fraction = kwargs.pop("brake_fraction", 0.8)
-        self.position_gain = kwargs.pop("position_gain", 1.5)
-        if kwargs:
-            raise ValueError(f"PandaTrayCarryExpert: unknown arguments {sorted(kwargs)}.")
 
     def act(self, obs: NDArray[np.floating[Any]], memory: dict[str, Any]) -> NDArray[np.float64]:
         """One action: the 2D waiter's, with the arm's inertia at the tray's position.

@@ -99,17 +99,7 @@ class TrayCarryExpert(ScriptedPolicy):
         position_gain: float = 1.5,
     ) -> None:
         super().__init__(env)
-        base = self.env
-        if not isinstance(base, TrayCarryEnv):
-            raise ValueError(
-                f"TrayCarryExpert controls TCL/TrayCarry-v0, got {type(base).__name__}."
-            )
-        self.g = base.gravity
-        self.mass = base.tray_mass + base.object_shape.mass
-        self.damping = base.linear_damping
-        self.stiffness = base.tilt_stiffness
-        self.dt = base.dt
-        self.max_force, self.max_torque = base.max_force, base.max_torque
+        self._read_constants()
         self.max_accel = max_accel
         self.max_speed = max_speed
         self.max_jerk = max_jerk
@@ -124,6 +114,24 @@ class TrayCarryExpert(ScriptedPolicy):
         self.rock_deadband = math.radians(rock_deadband_deg)
         self.brake_fraction = brake_fraction
         self.position_gain = position_gain
+
+    def _read_constants(self) -> None:
+        """Check ``self.env`` and read the constants of the feed-forward terms from it.
+
+        Raises:
+            ValueError: ``self.env`` is not a ``TrayCarryEnv``.
+        """
+        base = self.env
+        if not isinstance(base, TrayCarryEnv):
+            raise ValueError(
+                f"TrayCarryExpert controls TCL/TrayCarry-v0, got {type(base).__name__}."
+            )
+        self.g = base.gravity
+        self.mass = base.tray_mass + base.object_shape.mass
+        self.damping = base.linear_damping
+        self.stiffness = base.tilt_stiffness
+        self.dt = base.dt
+        self.max_force, self.max_torque = base.max_force, base.max_torque
 
     @classmethod
     def for_object(
