@@ -4,12 +4,10 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-from gymnasium import spaces
 from sb3_contrib.crossq.policies import CrossQCritic, CrossQPolicy
 from stable_baselines3.common.policies import BaseModel
-from stable_baselines3.common.type_aliases import Schedule
 
-from tcl_sb3.sac_lag.policies import CostCriticsMixin, fused_optimizer_kwargs
+from tcl_sb3.sac_lag.policies import CostCriticsMixin
 
 
 class CrossQLagPolicy(CostCriticsMixin, CrossQPolicy):
@@ -37,23 +35,7 @@ class CrossQLagPolicy(CostCriticsMixin, CrossQPolicy):
 
     cost_critic_class: ClassVar[type[BaseModel]] = CrossQCritic
     cost_critic_has_target: ClassVar[bool] = False
-
-    def __init__(
-        self,
-        observation_space: spaces.Space,
-        action_space: spaces.Box,
-        lr_schedule: Schedule,
-        *,
-        n_cost_critics: int = 2,
-        **kwargs: Any,
-    ) -> None:
-        self._set_n_cost_critics(n_cost_critics)  # read by _build
-        super().__init__(
-            observation_space,
-            action_space,
-            lr_schedule,
-            **fused_optimizer_kwargs(kwargs, betas=(0.5, 0.999)),
-        )
+    default_optimizer_kwargs: ClassVar[dict[str, Any]] = {"betas": (0.5, 0.999)}
 
 
 MlpPolicy = CrossQLagPolicy

@@ -45,14 +45,24 @@ def fused_optimizer_kwargs(kwargs: dict[str, Any], **defaults: Any) -> dict[str,
 class CostCriticsMixin(BasePolicy):
     """Cost critics for an off-policy actor-critic policy: ``cost_critic`` and its target.
 
-    Mixed in before the policy class (``class SACLagPolicy(CostCriticsMixin, SACPolicy)``);
-    the policy's ``_build`` calls :meth:`_build_cost_critics` after building its own networks
-    and sets ``n_cost_critics`` before that. The cost critics are SB3
+    Mixed in before the policy class (``class SACLagPolicy(CostCriticsMixin, SACPolicy)``):
+    its constructor keeps ``n_cost_critics`` and calls the policy's with
+    :func:`fused_optimizer_kwargs`, and its ``_build`` calls :meth:`_build_cost_critics`
+    after the policy's own networks. The cost critics are SB3
     :class:`~stable_baselines3.common.policies.ContinuousCritic` networks (the class of
     :attr:`cost_critic_class`) with the reward critics' architecture and an optimiser of
     their own, all attributes of the policy so that ``save``/``load`` keep them. They are
     built from a forked RNG: adding them does not shift the random stream of the networks
     of the policy they are mixed into.
+
+    Args:
+        observation_space: Observation space.
+        action_space: Action space.
+        lr_schedule: Learning-rate schedule of the networks.
+        n_cost_critics: Number of cost critics (twin by default; 0: none).
+        kwargs: The arguments of the policy class mixed into; ``optimizer_kwargs=None``
+            is :attr:`default_optimizer_kwargs` with ``"fused": True`` for Adam and AdamW
+            (:func:`fused_optimizer_kwargs`).
     """
 
     #: The cost critics' class (a critic with ``n_critics`` heads, ``forward(obs, actions)``
@@ -62,12 +72,32 @@ class CostCriticsMixin(BasePolicy):
     cost_critic_has_target: ClassVar[bool] = True
     #: Keys of ``critic_kwargs`` the cost critics do not take (e.g. TQC's ``n_quantiles``).
     cost_critic_ignored_kwargs: ClassVar[tuple[str, ...]] = ()
+    #: The optimiser arguments of the policy's own default, beside ``fused`` (see
+    #: :func:`fused_optimizer_kwargs`; e.g. CrossQ's ``betas``).
+    default_optimizer_kwargs: ClassVar[dict[str, Any]] = {}
 
     n_cost_critics: int
     share_features_extractor: bool
     critic_kwargs: dict[str, Any]
     cost_critic: Any
     cost_critic_target: Any
+
+    def __init__(
+        self,
+        observation_space: spaces.Space,
+        action_space: spaces.Box,
+        lr_schedule: Schedule,
+        *,
+        n_cost_critics: int = 2,
+        **kwargs: Any,
+    ) -> None:
+        self._set_n_cost_critics(n_cost_critics)  # read by _build
+        super().__init__(
+            observation_space,
+            action_space,
+            lr_schedule,
+            **fused_optimizer_kwargs(kwargs, **self.default_optimizer_kwargs),
+        )
 
     def _set_n_cost_critics(self, n_cost_critics: int) -> None:
         """Check and keep ``n_cost_critics`` before the policy's ``__init__`` (``_build`` reads it).
@@ -255,7 +285,6 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
         critic_class: type[BaseModel] = EnsembleCritic,
         actor_class: type[Actor] = SquashedGaussianActor,
     ) -> None:
-        self._set_n_cost_critics(n_cost_critics)
         if not (isinstance(critic_class, type) and issubclass(critic_class, BaseModel)):
             raise ValueError(
                 "`critic_class` must be a critic class (EnsembleCritic, SB3's "
@@ -266,12 +295,9 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
                 "`actor_class` must be SB3's SAC Actor or a subclass (e.g. "
                 f"SquashedGaussianActor), got {actor_class!r}."
             )
+        # Read by _build, which SACPolicy.__init__ calls
         self.critic_class = critic_class
         self.actor_class = actor_class
-        fused = fused_optimizer_kwargs(
-            {"optimizer_class": optimizer_class, "optimizer_kwargs": optimizer_kwargs}
-        )
-        # Read by _build, which SACPolicy.__init__ calls
         super().__init__(
             observation_space,
             action_space,
@@ -285,9 +311,11 @@ class SACLagPolicy(CostCriticsMixin, SACPolicy):
             features_extractor_class=features_extractor_class,
             features_extractor_kwargs=features_extractor_kwargs,
             normalize_images=normalize_images,
+            optimizer_class=optimizer_class,
+            optimizer_kwargs=optimizer_kwargs,
             n_critics=n_critics,
             share_features_extractor=share_features_extractor,
-            **fused,
+            n_cost_critics=n_cost_critics,
         )
 
     def make_actor(self, features_extractor: BaseFeaturesExtractor | None = None) -> Actor:

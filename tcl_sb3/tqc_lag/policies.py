@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-from typing import Any, ClassVar
+from typing import ClassVar
 
-from gymnasium import spaces
 from sb3_contrib.tqc.policies import TQCPolicy
-from stable_baselines3.common.type_aliases import Schedule
 
-from tcl_sb3.sac_lag.policies import CostCriticsMixin, fused_optimizer_kwargs
+from tcl_sb3.sac_lag.policies import CostCriticsMixin
 
 
 class TQCLagPolicy(CostCriticsMixin, TQCPolicy):
@@ -32,20 +30,6 @@ class TQCLagPolicy(CostCriticsMixin, TQCPolicy):
     """
 
     cost_critic_ignored_kwargs: ClassVar[tuple[str, ...]] = ("n_quantiles",)
-
-    def __init__(
-        self,
-        observation_space: spaces.Space,
-        action_space: spaces.Box,
-        lr_schedule: Schedule,
-        *,
-        n_cost_critics: int = 2,
-        **kwargs: Any,
-    ) -> None:
-        self._set_n_cost_critics(n_cost_critics)  # read by _build
-        super().__init__(
-            observation_space, action_space, lr_schedule, **fused_optimizer_kwargs(kwargs)
-        )
 
 
 MlpPolicy = TQCLagPolicy
