@@ -32,6 +32,10 @@ FAST_SACLAG: dict[str, Any] = dict(
     seed=0,
 )
 
+#: The constraint of the save/load round trips: the warm-up's random actions violate the
+#: limit (the multiplier rises), and the multiplier has a PID derivative term and a cap.
+SAVE_LOAD_CONSTRAINT: dict[str, Any] = dict(cost_limit=0.05, pid_kd=0.5, lambda_max=10.0)
+
 
 def run_python(
     code: str, *, check: bool, timeout: float | None = None

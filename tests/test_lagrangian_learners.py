@@ -21,6 +21,7 @@ from tcl_sb3.common.envs import ActionThresholdEnv
 
 from .helpers import (
     FAST_SACLAG,
+    SAVE_LOAD_CONSTRAINT,
     TINY_SACLAG,
     assert_same_predictions,
     assert_same_state_dicts,
@@ -73,10 +74,8 @@ def test_save_load_and_continue(learner: Learner, tmp_path: Path) -> None:
     model = learner(
         "MlpPolicy",
         make_toy(n_envs=2),
-        cost_limit=0.05,
         lagrange_update="pid",
-        pid_kd=0.5,
-        lambda_max=10.0,
+        **SAVE_LOAD_CONSTRAINT,
         **tiny(learner),
     )
     model.learn(120)

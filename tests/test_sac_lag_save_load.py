@@ -16,7 +16,13 @@ from stable_baselines3 import SAC
 from tcl_sb3 import SACLag
 from tcl_sb3.sac_lag import CostReplayBuffer
 
-from .helpers import TINY_SACLAG, assert_same_predictions, assert_same_state_dicts, make_toy
+from .helpers import (
+    SAVE_LOAD_CONSTRAINT,
+    TINY_SACLAG,
+    assert_same_predictions,
+    assert_same_state_dicts,
+    make_toy,
+)
 
 TINY = TINY_SACLAG
 
@@ -26,13 +32,11 @@ def test_save_load_round_trip(tmp_path: Path, lagrange_update: str) -> None:
     model = SACLag(
         "MlpPolicy",
         make_toy(n_envs=2),
-        cost_limit=0.05,
         cost_limit_type="per_step",
         lagrange_update=lagrange_update,  # type: ignore[arg-type]
         lagrange_lr=0.05,
-        pid_kd=0.5,
-        lambda_max=10.0,
         seed=0,
+        **SAVE_LOAD_CONSTRAINT,
         **TINY,
     )
     model.learn(200)
