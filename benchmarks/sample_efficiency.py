@@ -48,20 +48,22 @@ from tcl_sb3.benchmark.jsonl_jobs import (
 
 #: The learners on offer (module, class): the constrained off-policy learners of tcl_sb3.
 #: ``SACLag-SB3`` is SACLag with SB3's own modules (actor, critics, Adam), the same functions
-#: as SACLag's lean defaults; ``SACLag-PID10`` is SACLag with 10x the transfer's PID gains
-#: (:data:`LEARNER_KWARGS`).
+#: as SACLag's lean defaults; ``SACLag-PID10`` and ``CrossQLag-PID10`` use 10x the
+#: transfer's PID gains (:data:`LEARNER_KWARGS`).
 LEARNERS = {
     "SACLag": ("tcl_sb3.sac_lag", "SACLag"),
     "SACLag-SB3": ("tcl_sb3.sac_lag", "SACLag"),
     "SACLag-PID10": ("tcl_sb3.sac_lag", "SACLag"),
     "TQCLag": ("tcl_sb3.tqc_lag", "TQCLag"),
     "CrossQLag": ("tcl_sb3.crossq_lag", "CrossQLag"),
+    "CrossQLag-PID10": ("tcl_sb3.crossq_lag", "CrossQLag"),
 }
 
 
 #: Arguments a learner variant sets over the transfer's (its multiplier's included).
 LEARNER_KWARGS: dict[str, dict[str, Any]] = {
     "SACLag-PID10": {"lagrange_update": "pid", "pid_kp": 10.0, "pid_ki": 1e-3},
+    "CrossQLag-PID10": {"lagrange_update": "pid", "pid_kp": 10.0, "pid_ki": 1e-3},
 }
 
 
