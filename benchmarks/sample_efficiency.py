@@ -183,6 +183,7 @@ def run(args: argparse.Namespace) -> None:
         }
         for env_id in args.envs
         for scenario in EnvProtocol.of(env_id, 1).scenarios
+        if args.scenarios is None or scenario in args.scenarios
         for seed in args.seeds
         for learner in args.learners
     ]
@@ -272,6 +273,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", required=True, help="results folder (curves.jsonl)")
     parser.add_argument("--learners", nargs="+", default=["SACLag"], choices=sorted(LEARNERS))
     parser.add_argument("--envs", nargs="+", default=list(ENVS))
+    parser.add_argument(
+        "--scenarios", nargs="+", help="only these test scenarios (default: every one)"
+    )
     parser.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     parser.add_argument("--steps", type=int, default=50_000)
     parser.add_argument("--eval-every", type=int, default=5_000)
