@@ -89,6 +89,10 @@ FOLDERS: dict[str, dict[str, Any]] = {
             "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
             "--learners SACLag-SB3 --envs TCL/Wipe-v0 --seeds 0 1",
             "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
+            "--learners TQCLag CrossQLag --envs TCL/Wipe-v0 TCL/WallFollow-v0 --seeds 0",
+            "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
+            "--learners SACLag-PID10 --envs TCL/Wipe-v0 TCL/WallFollow-v0 --seeds 0 1 2",
+            "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
             "--report --figure docs/img/sample_efficiency.png",
         ],
         "commit": "the record's",
@@ -508,7 +512,9 @@ def sample_efficiency_block() -> list[str]:
         "",
         f"{', '.join(learners)} trained on each env's **true** cost (the upper bound of any "
         "learned constraint; SACLag-SB3 is SACLag with SB3's own actor, critics and Adam, "
-        "the same functions as SACLag's lean modules) in its test scenarios ("
+        "the same functions as SACLag's lean modules; TQCLag and CrossQLag keep their "
+        "algorithms' other defaults; the -PID10 variants multiply the transfer's PID gains "
+        "by 10: kp 10, ki 1e-3) in its test scenarios ("
         + "; ".join(f"{short_env(e)}: {', '.join(sorted(n))}" for e, n in scenarios.items())
         + "), with the transfer's settings: [64, 64] networks, batch 256, per-step cost "
         "limit 0, the PID multiplier, the shipped demonstrations in a quarter of each "

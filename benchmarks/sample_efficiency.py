@@ -235,6 +235,8 @@ def figure(summary: dict[tuple[str, str], list[Any]], path: Path) -> None:
 
     envs = sorted({env_id for env_id, _ in summary})
     fig, axes = plt.subplots(2, len(envs), figsize=(4.2 * len(envs), 6), squeeze=False)
+    # One colour per learner across the panels (an env's panel may miss some learners)
+    colors = {learner: f"C{i}" for i, learner in enumerate(sorted({name for _, name in summary}))}
     for col, env_id in enumerate(envs):
         for (env, learner), points in summary.items():
             if env != env_id:
@@ -247,7 +249,14 @@ def figure(summary: dict[tuple[str, str], list[Any]], path: Path) -> None:
                 )
             ):
                 ax = axes[row][col]
-                (line,) = ax.plot(steps, [100 * m for m in mean], marker="o", ms=3, label=learner)
+                (line,) = ax.plot(
+                    steps,
+                    [100 * m for m in mean],
+                    marker="o",
+                    ms=3,
+                    color=colors[learner],
+                    label=learner,
+                )
                 ax.fill_between(
                     steps,
                     [100 * low for low, _ in ranges],
@@ -262,8 +271,12 @@ def figure(summary: dict[tuple[str, str], list[Any]], path: Path) -> None:
         axes[1][col].set_xlabel("env steps (thousands)")
     axes[0][0].set_ylabel("task success (%)")
     axes[1][0].set_ylabel("violating steps (%)")
-    axes[0][-1].legend(loc="lower right")
-    fig.tight_layout()
+    handles = [
+        matplotlib.lines.Line2D([], [], color=color, marker="o", ms=3, label=learner)
+        for learner, color in colors.items()
+    ]
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), frameon=False)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
 
