@@ -166,6 +166,12 @@ def run(args: argparse.Namespace) -> None:
     from tcl_sb3.benchmark.protocol import EnvProtocol
 
     del tcl_gym
+    known = {name for env_id in args.envs for name in EnvProtocol.of(env_id, 1).scenarios}
+    unknown = sorted(set(args.scenarios or ()) - known)
+    if unknown:
+        sys.exit(
+            f"error: {unknown} are not test scenarios of {args.envs}; choose from {sorted(known)}"
+        )
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     write_record(out / "record.json", "python benchmarks/sample_efficiency.py", sys.argv[1:])

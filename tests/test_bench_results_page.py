@@ -59,3 +59,19 @@ def test_each_tool_has_a_command_line(tool: str) -> None:
 
 def test_benchmarks_holds_only_the_tools() -> None:
     assert sorted(p.stem for p in (ROOT / "benchmarks").glob("*.py")) == sorted(TOOLS)
+
+
+def test_sample_efficiency_rejects_an_unknown_scenario_before_writing(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    done = _run(
+        "benchmarks/sample_efficiency.py",
+        "--out",
+        str(out),
+        "--envs",
+        "TCL/Wipe-v0",
+        "--scenarios",
+        "nope",
+    )
+    assert done.returncode != 0
+    assert "not test scenarios" in done.stderr
+    assert not out.exists()
