@@ -60,11 +60,11 @@ LEARNERS = {
 }
 
 
+#: The transfer's PID rule (``tcl_sb3.transfer.TRANSFER_MULTIPLIER``) at 10x its gains.
+PID10: dict[str, Any] = {"lagrange_update": "pid", "pid_kp": 10.0, "pid_ki": 1e-3}
+
 #: Arguments a learner variant sets over the transfer's (its multiplier's included).
-LEARNER_KWARGS: dict[str, dict[str, Any]] = {
-    "SACLag-PID10": {"lagrange_update": "pid", "pid_kp": 10.0, "pid_ki": 1e-3},
-    "CrossQLag-PID10": {"lagrange_update": "pid", "pid_kp": 10.0, "pid_ki": 1e-3},
-}
+LEARNER_KWARGS: dict[str, dict[str, Any]] = {"SACLag-PID10": PID10, "CrossQLag-PID10": PID10}
 
 
 def sb3_modules() -> dict[str, Any]:
