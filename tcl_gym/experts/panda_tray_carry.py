@@ -93,12 +93,7 @@ class PandaTrayCarryExpert(TrayCarryExpert):
         consts: Any = self.env
         self._rail_mass = consts.rail_mass
         self.object_mass = float(consts.object_shape.mass)
-        self.g = float(consts.gravity)
-        self.mass = 0.0  # set from the tray's position at each step
-        self.damping = float(consts.linear_damping)
-        self.stiffness = float(consts.tilt_stiffness)
-        self.dt = float(consts.dt)
-        self.max_force, self.max_torque = float(consts.max_force), float(consts.max_torque)
+        self._read_carrier(consts, mass=0.0)  # the mass: set from the tray position each step
 
     def act(self, obs: NDArray[np.floating[Any]], memory: dict[str, Any]) -> NDArray[np.float64]:
         """One action: the 2D waiter's, with the arm's inertia at the tray's position.

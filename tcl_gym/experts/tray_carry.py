@@ -126,12 +126,22 @@ class TrayCarryExpert(ScriptedPolicy):
             raise ValueError(
                 f"TrayCarryExpert controls TCL/TrayCarry-v0, got {type(base).__name__}."
             )
-        self.g = base.gravity
-        self.mass = base.tray_mass + base.object_shape.mass
-        self.damping = base.linear_damping
-        self.stiffness = base.tilt_stiffness
-        self.dt = base.dt
-        self.max_force, self.max_torque = base.max_force, base.max_torque
+        self._read_carrier(base, mass=base.tray_mass + base.object_shape.mass)
+
+    def _read_carrier(self, env: Any, mass: float) -> None:
+        """Read the constants that every tray carrier documents, and the mass to accelerate.
+
+        Args:
+            env: The unwrapped env, with ``gravity``, ``linear_damping``,
+                ``tilt_stiffness``, ``dt``, ``max_force`` and ``max_torque``.
+            mass: The mass that the tray's force accelerates (kg).
+        """
+        self.g = float(env.gravity)
+        self.mass = mass
+        self.damping = float(env.linear_damping)
+        self.stiffness = float(env.tilt_stiffness)
+        self.dt = float(env.dt)
+        self.max_force, self.max_torque = float(env.max_force), float(env.max_torque)
 
     @classmethod
     def for_object(
