@@ -14,11 +14,18 @@ import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import ContinuousCritic
 from stable_baselines3.common.torch_layers import FlattenExtractor
+from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.sac.policies import Actor
 
-from tcl_sb3 import SACLag
+from tcl_sb3 import CrossQLag, SACLag, TQCLag
 from tcl_sb3.sac_lag.actor import SquashedGaussianActor
-from tcl_sb3.sac_lag.critics import EnsembleCritic, stacked_q_values
+from tcl_sb3.sac_lag.critics import (
+    EnsembleCritic,
+    can_fuse,
+    fused_q_values,
+    polyak_update_pairs,
+    stacked_q_values,
+)
 from tcl_sb3.sac_lag.optim import FusedAdam, apply_gradients
 
 from .helpers import TINY_SACLAG, make_toy
@@ -208,3 +215,104 @@ def test_default_modules_are_the_lean_ones_and_train_deterministically() -> None
         model.policy.state_dict().items(), again.policy.state_dict().values(), strict=True
     ):
         assert th.equal(p, q), name
+
+
+def test_fused_q_values_are_each_critics_own_with_their_gradients() -> None:
+    th.manual_seed(0)
+    reward, cost = EnsembleCritic(**critic_kwargs(2)), EnsembleCritic(**critic_kwargs(3))
+    assert can_fuse([reward, cost])
+    obs = th.randn(11, 5)
+    actions = (th.rand(11, 3) * 2 - 1).requires_grad_(True)
+    fused = fused_q_values([reward, cost], obs, actions)
+    assert [q.shape for q in fused] == [(2, 11, 1), (3, 11, 1)]
+    (fused[0].square().sum() + fused[1].sum()).backward()
+    fused_grads = [p.grad.clone() for p in (*reward.parameters(), *cost.parameters(), actions)]
+    for p in (*reward.parameters(), *cost.parameters(), actions):
+        p.grad = None
+    separate = [reward.q_values(obs, actions), cost.q_values(obs, actions)]
+    (separate[0].square().sum() + separate[1].sum()).backward()
+    for got, expected in zip(fused, separate, strict=True):
+        th.testing.assert_close(got, expected)
+    own_grads = [p.grad for p in (*reward.parameters(), *cost.parameters(), actions)]
+    for got, expected in zip(fused_grads, own_grads, strict=True):
+        th.testing.assert_close(got, expected)
+
+
+def test_critics_of_other_shapes_or_kinds_are_not_fused() -> None:
+    base = EnsembleCritic(**critic_kwargs(2))
+    assert not can_fuse([base, EnsembleCritic(**{**critic_kwargs(2), "net_arch": [16, 4]})])
+    assert not can_fuse([base, EnsembleCritic(**critic_kwargs(2), activation_fn=th.nn.Tanh)])
+    assert not can_fuse([base, ContinuousCritic(**critic_kwargs(2))])
+    assert not can_fuse([])
+    # A tanh ensemble's own forward is its activation's, not the in-place ReLU
+    tanh = EnsembleCritic(**critic_kwargs(1), activation_fn=th.nn.Tanh)
+    sb3 = ContinuousCritic(**critic_kwargs(1), activation_fn=th.nn.Tanh)
+    tanh.load_sb3_state_dict(sb3.state_dict())
+    obs, actions = th.randn(4, 5), th.rand(4, 3)
+    th.testing.assert_close(tanh.q_values(obs, actions)[0], sb3(obs, actions)[0])
+
+
+def test_polyak_update_pairs_is_sb3_polyak_update_bit_for_bit() -> None:
+    sources, targets = make_params(0), make_params(1)
+    reference = [p.detach().clone() for p in targets]
+    polyak_update_pairs((list(sources), list(targets)), 0.005)
+    polyak_update(sources, reference, 0.005)
+    assert all(th.equal(p, q) for p, q in zip(targets, reference, strict=True))
+
+
+@pytest.mark.parametrize(
+    ("learner", "fused"),
+    [(SACLag, (True, True)), (TQCLag, (False, False)), (CrossQLag, (False, False))],
+)
+def test_which_learners_fuse_their_critics(learner: type, fused: tuple[bool, bool]) -> None:
+    model = learner("MlpPolicy", make_toy(), cost_limit=0.0, **TINY_SACLAG)
+    assert model._fused_evaluations() == fused
+    unconstrained = SACLag("MlpPolicy", make_toy(), cost_limit=None, **TINY_SACLAG)
+    assert unconstrained._fused_evaluations() == (False, False)
+
+
+def test_fused_losses_are_the_unfused_ones(monkeypatch: pytest.MonkeyPatch) -> None:
+    model = SACLag(
+        "MlpPolicy", make_toy(), cost_limit=0.0, initial_lagrange_multiplier=1.0,
+        **{**TINY_SACLAG, "seed": 3},
+    ).learn(60)  # fmt: skip
+    batch = model.replay_buffer.sample(16)
+    actions_pi, log_prob, next_actions, next_log_prob = model._sample_policy_actions(batch, True)
+    assert actions_pi is not None and log_prob is not None
+    ent_coef, _ = model.entropy_coef_loss(log_prob)
+    params = [p for p in model.policy.parameters() if p.requires_grad]
+
+    def losses() -> list[th.Tensor]:
+        critic = model.critic_loss(batch, batch.rewards, next_actions, next_log_prob, ent_coef)
+        cost = model._auxiliary_critic_losses(batch, next_actions)["cost_critic_loss"]
+        actor = model.actor_loss(batch.observations, actions_pi, log_prob, ent_coef)
+        return [critic, cost, actor]
+
+    def gradients(loss: th.Tensor) -> list[th.Tensor]:
+        grads = th.autograd.grad(loss, params, retain_graph=True, allow_unused=True)
+        return [th.zeros_like(p) if g is None else g for p, g in zip(params, grads, strict=True)]
+
+    assert model._fused_evaluations() == (True, True)
+    fused = losses()
+    fused_grads = [gradients(loss) for loss in fused]
+    monkeypatch.setattr(model, "_fused_evaluations", lambda: (False, False))
+    unfused = losses()
+    for got, expected, got_grads in zip(fused, unfused, fused_grads, strict=True):
+        th.testing.assert_close(got, expected)
+        for grad, expected_grad in zip(got_grads, gradients(expected), strict=True):
+            th.testing.assert_close(grad, expected_grad)
+
+
+def test_joint_policy_sample_draws_what_two_samples_draw() -> None:
+    model = SACLag("MlpPolicy", make_toy(), cost_limit=0.0, **TINY_SACLAG).learn(40)
+    batch = model.replay_buffer.sample(16)
+    th.manual_seed(7)
+    joint = model._sample_policy_actions(batch, update_actor=True)
+    th.manual_seed(7)
+    actions, log_prob = model.actor.action_log_prob(batch.observations)
+    next_actions, next_log_prob = model.actor.action_log_prob(batch.next_observations)
+    separate = (actions, log_prob.reshape(-1, 1), next_actions, next_log_prob.reshape(-1, 1))
+    for got, expected in zip(joint, separate, strict=True):
+        assert got is not None
+        th.testing.assert_close(got, expected)
+    assert joint[0] is not None and joint[0].requires_grad and not joint[2].requires_grad

@@ -52,35 +52,35 @@ SIGNATURE = {
     "machine": "x86_64",
     "vendor": "AuthenticAMD",
     "family": "25",
-    "model": "17",
+    "model": "1",
     "stepping": "1",
     "torch": "2.13.0+cpu",
-    "torch_capability": "AVX512",
+    "torch_capability": "AVX2",
 }
 
 RECORDED: dict[str, dict[str, str]] = {
     "grad_step": {
-        "actor": "abb5263d63960cd6",
-        "critic": "b1b9ebdbdf2e39cd",
-        "cost": "7b6e60405592582c",
+        "actor": "07bc38d56228a608",
+        "critic": "fc61fcd4f7fc81ec",
+        "cost": "8bff5ccf970a7312",
         "lam": "4.012218971555534",
     },
     "pid_episode": {
-        "actor": "f9aadbbdda864082",
-        "critic": "b01d0cc56cca0682",
-        "cost": "00e1d1941ce323eb",
+        "actor": "2bd76ed2e7713580",
+        "critic": "f08f8548b30e8f2a",
+        "cost": "92b6657b099eac96",
         "lam": "3.0",
     },
     "mean_unconstrained": {
-        "actor": "eeeeaa0f9c0ef877",
-        "critic": "c5c80ab968c91b35",
+        "actor": "8e97d2c9be6f21f1",
+        "critic": "9e82f25faad2421c",
         "cost": "f5d75e4993c6ef56",
         "lam": "0.0",
     },
     "mean_reduction": {
-        "actor": "439df5bf4889e5f3",
-        "critic": "efd6849f90fb1558",
-        "cost": "87bbe537edf56bf8",
+        "actor": "8ef92f4d606e832d",
+        "critic": "688668a775fe1341",
+        "cost": "b88f5865903c99d9",
         "lam": "0.44044528617800893",
     },
 }

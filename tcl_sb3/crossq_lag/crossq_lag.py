@@ -33,7 +33,7 @@ from typing_extensions import Unpack
 from tcl_sb3.common.checks import check_positive_ints
 from tcl_sb3.crossq_lag.policies import CrossQLagPolicy, MlpPolicy
 from tcl_sb3.sac_lag.arguments import CrossQKwargs
-from tcl_sb3.sac_lag.base import SACBase
+from tcl_sb3.sac_lag.base import QValues, SACBase
 from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
 from tcl_sb3.sac_lag.lagrangian import LagrangianKwargs, LagrangianMixin
 
@@ -119,7 +119,7 @@ class CrossQBase(SACBase):
         critic_target: th.nn.Module | None,
         replay_data: CostReplayBufferSamples,
         next_actions: th.Tensor,
-    ) -> tuple[tuple[th.Tensor, ...], tuple[th.Tensor, ...]]:
+    ) -> tuple[QValues, QValues]:
         """CrossQ's joint forward of ``(s, a)`` and ``(s', a')`` through the online critic.
 
         The batch-renorm layers run in training mode over both batches at once (their

@@ -529,9 +529,24 @@ class SACBase(AtomicSaveMixin, SAC):
             ``(actions_pi, log_prob, next_actions, next_log_prob)``, the log-probabilities
             of shape ``(batch, 1)``; the first two are ``None`` without an actor update.
         """
+        observations = replay_data.observations
+        if update_actor and not self.use_sde and isinstance(observations, th.Tensor):
+            # One forward over s and s' (half the ops of two; the same noise stream): the
+            # actor's and temperature's losses read the s half, the targets the detached s'
+            batch_size = len(observations)
+            actions, log_probs = self.actor.action_log_prob(
+                th.cat([observations, replay_data.next_observations])
+            )
+            log_probs = log_probs.reshape(-1, 1)
+            return (
+                actions[:batch_size],
+                log_probs[:batch_size],
+                actions[batch_size:].detach(),
+                log_probs[batch_size:].detach(),
+            )
         actions_pi = log_prob = None
         if update_actor:
-            actions_pi, log_prob = self.actor.action_log_prob(replay_data.observations)
+            actions_pi, log_prob = self.actor.action_log_prob(observations)
             log_prob = log_prob.reshape(-1, 1)
         with th.no_grad():
             next_actions, next_log_prob = self.actor.action_log_prob(replay_data.next_observations)

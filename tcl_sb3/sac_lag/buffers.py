@@ -152,4 +152,5 @@ class CostReplayBuffer(ReplayBuffer):
             self._normalize_reward(self.rewards[batch_inds, env_indices].reshape(-1, 1), env),
             self.costs[batch_inds, env_indices].reshape(-1, 1),
         )
-        return CostReplayBufferSamples(*(self.to_torch(array) for array in data))
+        # Each array is a fresh copy (fancy indexing, arithmetic): no second copy is needed
+        return CostReplayBufferSamples(*(self.to_torch(array, copy=False) for array in data))

@@ -8,18 +8,23 @@ with one batched matrix product per layer (``torch.baddbmm``), forward and backw
 head is the same function as a ``ContinuousCritic`` head with the same weights
 (``tests/test_ensemble_critic.py``), and is initialised as ``nn.Linear`` initialises its
 layers.
+
+:func:`fused_q_values` evaluates several compatible ensembles (a constrained learner's reward
+and cost critics) as one: their layers concatenated along the head axis, one batched product
+per layer for all of them.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import torch as th
 from gymnasium import spaces
 from stable_baselines3.common.policies import BaseModel
 from stable_baselines3.common.preprocessing import get_action_dim
-from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
+from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from torch import nn
 
 
@@ -114,17 +119,21 @@ class EnsembleCritic(BaseModel):
         Returns:
             ``(n_critics, batch, 1)``.
         """
+        return _ensemble_forward(
+            self._inputs(obs, actions, self.n_critics), self.layers(), self.activation
+        )
+
+    def _inputs(self, obs: th.Tensor, actions: th.Tensor, n_heads: int) -> th.Tensor:
+        """``[features(s), a]``, broadcast to ``(n_heads, batch, features_dim + action_dim)``."""
         # As SB3: a shared features extractor is trained by the actor only
         with th.set_grad_enabled(not self.share_features_extractor):
             features = self.extract_features(obs, self.features_extractor)
-        x = th.cat([features, actions], dim=1).expand(self.n_critics, -1, -1)
+        return th.cat([features, actions], dim=1).expand(n_heads, -1, -1)
+
+    def layers(self) -> list[tuple[th.Tensor, th.Tensor]]:
+        """Each layer's ``(weight, bias)``: ``(n_critics, in, out)`` and ``(n_critics, 1, out)``."""
         params = self._parameters  # a dict lookup: nn.Module.__getattr__ costs per call
-        last = len(self.layer_names) - 1
-        for layer, (weight_name, bias_name) in enumerate(self.layer_names):
-            x = th.baddbmm(params[bias_name], x, params[weight_name])  # type: ignore[arg-type]
-            if layer < last:
-                x = self.activation(x)
-        return x
+        return [(params[w], params[b]) for w, b in self.layer_names]  # type: ignore[misc]
 
     def forward(self, obs: th.Tensor, actions: th.Tensor) -> tuple[th.Tensor, ...]:
         """Every head's ``Q_i(s, a)``, one ``(batch, 1)`` tensor each (SB3's interface)."""
@@ -172,6 +181,86 @@ class EnsembleCritic(BaseModel):
         self.load_state_dict(converted)
 
 
+def _ensemble_forward(
+    x: th.Tensor, layers: Sequence[tuple[th.Tensor, th.Tensor]], activation: nn.Module
+) -> th.Tensor:
+    """The heads' MLP on ``x`` ``(n_heads, batch, in)``: ``(n_heads, batch, out)``.
+
+    A hidden layer is one ``baddbmm`` for all heads; a ReLU runs in place on its fresh output
+    (one tensor fewer per layer). A last layer of width 1 (a Q-value) is an element-wise
+    product and a sum over its inputs: the same function as its ``(batch, in) x (in, 1)``
+    product, whose backward would otherwise be an outer product through ``bmm``.
+    """
+    in_place_relu = type(activation) is nn.ReLU
+    last = len(layers) - 1
+    for layer, (weight, bias) in enumerate(layers):
+        if layer == last and weight.shape[2] == 1:
+            return (x * weight.transpose(1, 2)).sum(dim=2, keepdim=True) + bias
+        x = th.baddbmm(bias, x, weight)
+        if layer < last:
+            x = x.relu_() if in_place_relu else activation(x)
+    return x
+
+
+def can_fuse(critics: Sequence[nn.Module]) -> bool:
+    """Whether :func:`fused_q_values` can evaluate ``critics`` as one ensemble.
+
+    True for :class:`EnsembleCritic` instances with the same layer sizes (their head counts
+    may differ), the same activation and the same features: one shared features extractor,
+    or parameter-free flatten extractors of the same observations.
+    """
+    if not critics or not all(type(critic) is EnsembleCritic for critic in critics):
+        return False
+    first = critics[0]
+    assert isinstance(first, EnsembleCritic)
+    shapes = [tuple(param.shape[1:]) for param, _ in first.layers()]
+    for critic in critics[1:]:
+        assert isinstance(critic, EnsembleCritic)
+        same_features = critic.features_extractor is first.features_extractor or (
+            type(critic.features_extractor) is FlattenExtractor
+            and type(first.features_extractor) is FlattenExtractor
+            and critic.observation_space == first.observation_space
+        )
+        if not (
+            same_features
+            and critic.share_features_extractor == first.share_features_extractor
+            and critic.normalize_images == first.normalize_images
+            and type(critic.activation) is type(first.activation)
+            and [tuple(param.shape[1:]) for param, _ in critic.layers()] == shapes
+        ):
+            return False
+    return True
+
+
+def fused_q_values(
+    critics: Sequence[EnsembleCritic], obs: th.Tensor, actions: th.Tensor
+) -> list[th.Tensor]:
+    """Every head of each critic, all of them in one batched forward.
+
+    The critics' layers are concatenated along the head axis (a copy of the weights, small
+    next to the activations), so the forward and backward passes run one product per layer
+    instead of one per critic and layer. Each critic's result is what its
+    :meth:`EnsembleCritic.q_values` returns, and gradients reach each critic's own
+    parameters.
+
+    Args:
+        critics: Critics for which :func:`can_fuse` holds.
+        obs: Observations, ``(batch, *obs_shape)``.
+        actions: Actions scaled to ``[-1, 1]``, ``(batch, action_dim)``.
+
+    Returns:
+        One ``(n_critics, batch, 1)`` tensor per critic, in order.
+    """
+    first = critics[0]
+    head_counts = [critic.n_critics for critic in critics]
+    layers = [
+        (th.cat([w for w, _ in heads]), th.cat([b for _, b in heads]))
+        for heads in zip(*(critic.layers() for critic in critics), strict=True)
+    ]
+    x = first._inputs(obs, actions, sum(head_counts))
+    return list(_ensemble_forward(x, layers, first.activation).split(head_counts))
+
+
 def stacked_q_values(critic: nn.Module, obs: th.Tensor, actions: th.Tensor) -> th.Tensor:
     """Every head of a critic as one ``(n_critics, batch, 1)`` tensor.
 
@@ -211,13 +300,17 @@ def polyak_update_pairs(pairs: ParameterPairs, tau: float) -> None:
     """
     sources, targets = pairs
     with th.no_grad():
-        th._foreach_mul_(targets, 1.0 - tau)
+        # A 0-dim factor of the targets' dtype: the same product as the Python scalar (cast
+        # to that dtype), without one scalar conversion per tensor
+        th._foreach_mul_(targets, th.tensor(1.0 - tau, dtype=targets[0].dtype))
         th._foreach_add_(targets, sources, alpha=tau)
 
 
 __all__ = [
     "EnsembleCritic",
     "ParameterPairs",
+    "can_fuse",
+    "fused_q_values",
     "parameter_pairs",
     "polyak_update_pairs",
     "stacked_q_values",

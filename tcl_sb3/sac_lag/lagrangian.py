@@ -20,6 +20,12 @@ a piece of the base's update loop rather than a copy of it:
 * the logs ``train/lagrange_multiplier``, ``train/cost_value`` and
   ``train/cost_critic_loss``, and the cost critics' optimiser in the saved model.
 
+Where the reward and cost critics are compatible ensembles (SACLag's, see
+:func:`~tcl_sb3.sac_lag.critics.can_fuse`), each pair of their evaluations on the same
+inputs (at ``(s, a)``, their targets at ``(s', a')``, at ``(s, pi(s))`` in the actor loss)
+runs as one batched forward (:func:`~tcl_sb3.sac_lag.critics.fused_q_values`): the same
+values, fewer ops per gradient step.
+
 A learner whose update keeps the base's pieces (``critic_loss``, ``actor_q_value``) gets
 the same layer by the same mixing.
 """
@@ -45,6 +51,8 @@ from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
 from tcl_sb3.sac_lag.critics import (
     EnsembleCritic,
     ParameterPairs,
+    can_fuse,
+    fused_q_values,
     parameter_pairs,
     polyak_update_pairs,
     stacked_q_values,
@@ -276,6 +284,8 @@ class LagrangianMixin(SACBase):
                 "`policy_kwargs` must be >= 1."
             )
         self.cost_critic, self.cost_critic_target = cost_critic, cost_critic_target
+        self._fusion: tuple[tuple[int, ...], bool, bool] | None = None
+        self._fused_cost_predictions: tuple[Any, th.Tensor, tuple[QValues, QValues]] | None = None
         # Cost critics without a target (CrossQ's) have nothing to average
         self._cost_critic_target_pairs: ParameterPairs | None = (
             None if cost_critic_target is None else parameter_pairs(cost_critic, cost_critic_target)
@@ -419,6 +429,75 @@ class LagrangianMixin(SACBase):
             target = costs + (1 - replay_data.dones) * self.cost_gamma * next_cost
         return twin_td_loss(current_cost_q, target)
 
+    def _fused_evaluations(self) -> tuple[bool, bool]:
+        """Whether the critics' and the actor loss's evaluations run fused (module doc).
+
+        The critics' only where the reward and cost critics and their targets are
+        compatible ensembles; the actor loss's only where, besides, nothing overrides SAC's
+        :meth:`actor_q_value` or this layer's :meth:`cost_q_value` and
+        :meth:`_reduce_cost_q`. Cached for the current networks.
+
+        Returns:
+            ``(critics, actor)``.
+        """
+        networks = (self.critic, self.cost_critic, self.critic_target, self.cost_critic_target)
+        key = tuple(map(id, networks))
+        if self._fusion is None or self._fusion[0] != key:
+            critics = (
+                self.constrained
+                and can_fuse([self.critic, self.cost_critic])
+                and self.critic_target is not None
+                and self.cost_critic_target is not None
+                and can_fuse([self.critic_target, self.cost_critic_target])
+            )
+            cls = type(self)
+            actor = (
+                critics
+                and cls.actor_q_value is SACBase.actor_q_value
+                and cls.cost_q_value is LagrangianMixin.cost_q_value
+                and cls._reduce_cost_q is LagrangianMixin._reduce_cost_q
+            )
+            self._fusion = (key, critics, actor)
+        return self._fusion[1], self._fusion[2]
+
+    def _critic_predictions(
+        self,
+        critic: th.nn.Module,
+        critic_target: th.nn.Module | None,
+        replay_data: CostReplayBufferSamples,
+        next_actions: th.Tensor,
+    ) -> tuple[QValues, QValues]:
+        # Fused: the reward critics' call evaluates the cost critics on the same inputs too,
+        # and the cost critics' call (next, in the same gradient step) takes their part
+        stashed, self._fused_cost_predictions = self._fused_cost_predictions, None
+        if critic is self.cost_critic and stashed is not None:
+            stashed_data, stashed_next_actions, predictions = stashed
+            if stashed_data is replay_data and stashed_next_actions is next_actions:
+                return predictions
+        if (
+            critic is self.critic
+            and critic_target is self.critic_target
+            and self._fused_evaluations()[0]
+        ):
+            with th.no_grad():
+                next_q_values, next_cost_q_values = fused_q_values(
+                    [critic_target, self.cost_critic_target],  # type: ignore[list-item]
+                    replay_data.next_observations,
+                    next_actions,
+                )
+            q_values, cost_q_values = fused_q_values(
+                [critic, self.cost_critic],  # type: ignore[list-item]
+                replay_data.observations,
+                replay_data.actions,
+            )
+            self._fused_cost_predictions = (
+                replay_data,
+                next_actions,
+                (cost_q_values, next_cost_q_values),
+            )
+            return q_values, next_q_values
+        return super()._critic_predictions(critic, critic_target, replay_data, next_actions)
+
     def actor_loss(
         self,
         observations: th.Tensor,
@@ -450,8 +529,16 @@ class LagrangianMixin(SACBase):
         lam = self.lagrange_multiplier if lagrange_multiplier is None else lagrange_multiplier
         if lam == 0.0:
             return super().actor_loss(observations, actions_pi, log_prob, ent_coef)
-        q_pi = self.actor_q_value(observations, actions_pi)
-        cost_q_pi = self.cost_q_value(observations, actions_pi)
+        if self._fused_evaluations()[1]:
+            q_values, cost_q_values = fused_q_values(
+                [self.critic, self.cost_critic],  # type: ignore[list-item]
+                observations,
+                actions_pi,
+            )
+            q_pi, cost_q_pi = q_values.amin(dim=0), self._reduce_cost_q(cost_q_values)
+        else:
+            q_pi = self.actor_q_value(observations, actions_pi)
+            cost_q_pi = self.cost_q_value(observations, actions_pi)
         lagrangian = q_pi - lam * cost_q_pi
         return (ent_coef * log_prob - lagrangian).mean() / (1.0 + lam)
 
@@ -475,6 +562,8 @@ class LagrangianMixin(SACBase):
             "cost_critic",
             "cost_critic_target",
             "_cost_critic_target_pairs",
+            "_fusion",
+            "_fused_cost_predictions",
         ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:

@@ -113,7 +113,11 @@ class FusedAdam(th.optim.Adam):
             exp_avg_sqs.append(state["exp_avg_sq"])
             steps.append(state["step"])
         beta1, beta2 = group["betas"]
-        th._foreach_add_(steps, 1)
+        if all(step.device.type == "cpu" for step in steps):
+            # A list of tensors: a Python scalar would be converted to a tensor once per step
+            th._foreach_add_(steps, [_ONE] * len(steps))
+        else:
+            th._foreach_add_(steps, 1)
         # The kernel reads memory densely: autograd.grad may hand back an expanded
         # (stride-0) or transposed gradient, which AccumulateGrad would have copied
         grads = [
@@ -137,6 +141,9 @@ class FusedAdam(th.optim.Adam):
             grad_scale=None,
             found_inf=None,
         )
+
+
+_ONE = th.ones((), dtype=th.float32)
 
 
 def _laid_out_as(grad: th.Tensor, param: th.Tensor) -> th.Tensor:
