@@ -49,7 +49,8 @@ from tcl_sb3.benchmark.jsonl_jobs import (
 #: The learners on offer (module, class): the constrained off-policy learners of tcl_sb3.
 #: ``SACLag-SB3`` is SACLag with SB3's own modules (actor, critics, Adam), the same functions
 #: as SACLag's lean defaults; ``SACLag-PID10`` and ``CrossQLag-PID10`` use 10x the
-#: transfer's PID gains (:data:`LEARNER_KWARGS`).
+#: transfer's PID gains, ``SACLag-PID10-max3`` the same with the multiplier capped at 3
+#: (:data:`LEARNER_KWARGS`).
 LEARNERS = {
     "SACLag": ("tcl_sb3.sac_lag", "SACLag"),
     "SACLag-SB3": ("tcl_sb3.sac_lag", "SACLag"),
@@ -57,6 +58,7 @@ LEARNERS = {
     "TQCLag": ("tcl_sb3.tqc_lag", "TQCLag"),
     "CrossQLag": ("tcl_sb3.crossq_lag", "CrossQLag"),
     "CrossQLag-PID10": ("tcl_sb3.crossq_lag", "CrossQLag"),
+    "SACLag-PID10-max3": ("tcl_sb3.sac_lag", "SACLag"),
 }
 
 
@@ -64,7 +66,12 @@ LEARNERS = {
 PID10: dict[str, Any] = {"lagrange_update": "pid", "pid_kp": 10.0, "pid_ki": 1e-3}
 
 #: Arguments a learner variant sets over the transfer's (its multiplier's included).
-LEARNER_KWARGS: dict[str, dict[str, Any]] = {"SACLag-PID10": PID10, "CrossQLag-PID10": PID10}
+LEARNER_KWARGS: dict[str, dict[str, Any]] = {
+    "SACLag-PID10": PID10,
+    "CrossQLag-PID10": PID10,
+    # The same gains, the multiplier (and the PID integral) capped at 3
+    "SACLag-PID10-max3": {**PID10, "lambda_max": 3.0},
+}
 
 
 def sb3_modules() -> dict[str, Any]:
@@ -131,6 +138,10 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
                         "task_success_rate": metrics.task_success_rate,
                         "violation_rate": metrics.violation_rate,
                         "goal_completion_rate": metrics.goal_completion_rate,
+                        # The multiplier and the training rollouts' violating-step rate it
+                        # is updated from (its measurement window)
+                        "lagrange_multiplier": float(self.model.lagrange_multiplier),
+                        "training_violation_rate": self.model.measured_cost(),
                         "wall_s": time.perf_counter() - start,
                     }
                 )
