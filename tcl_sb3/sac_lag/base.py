@@ -40,13 +40,23 @@ from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.type_aliases import GymEnv, MaybeCallback, Schedule
 from stable_baselines3.common.utils import polyak_update, safe_mean
 from stable_baselines3.sac import SAC
-from torch.nn import functional as F
 
 from tcl_sb3.common.checks import check_fraction
 from tcl_sb3.common.costs import costs_from_infos
 from tcl_sb3.demonstrations import Demonstrations, TransitionsLike
 from tcl_sb3.sac_lag.buffers import CostReplayBuffer, CostReplayBufferSamples
-from tcl_sb3.sac_lag.critics import parameter_pairs, polyak_update_pairs, stacked_q_values
+from tcl_sb3.sac_lag.critics import (
+    CriticPair,
+    EnsembleCritic,
+    QValues,
+    fused_q_values,
+    min_over_heads,
+    parameter_pairs,
+    polyak_update_pairs,
+    stacked_q_values,
+    twin_critic_loss,
+    twin_td_loss,
+)
 from tcl_sb3.sac_lag.optim import FusedAdam, apply_gradients
 from tcl_sb3.sac_lag.persistence import AtomicSaveMixin
 from tcl_sb3.sac_lag.policies import CnnPolicy, MlpPolicy, SACLagPolicy
@@ -56,53 +66,6 @@ from tcl_sb3.sac_lag.prior_data import (
     env_labels,
     sample_prior_batch,
 )
-
-QValues = th.Tensor | tuple[th.Tensor, ...]
-"""A critic's heads: one ``(n_heads, batch, 1)`` tensor, or one ``(batch, 1)`` per head."""
-
-
-def twin_td_loss(current_q_values: QValues, target: th.Tensor) -> th.Tensor:
-    """SAC's critic loss ``0.5 * sum_i MSE(Q_i, target)`` over a critic's heads.
-
-    Args:
-        current_q_values: ``Q_i(s, a)`` of each head: ``(n_heads, batch, 1)``, or a tuple
-            of ``(batch, 1)`` tensors.
-        target: The Bellman target, shape ``(batch, 1)``, without gradient.
-
-    Returns:
-        The scalar loss.
-    """
-    if isinstance(current_q_values, th.Tensor):
-        # sum_i mean_b = n_heads * (mean over heads and batch): one op for every head
-        n_heads = current_q_values.shape[0]
-        return 0.5 * n_heads * F.mse_loss(current_q_values, target.expand_as(current_q_values))
-    loss = 0.5 * sum(F.mse_loss(current_q, target) for current_q in current_q_values)
-    assert isinstance(loss, th.Tensor)
-    return loss
-
-
-def min_over_heads(q_values: QValues) -> th.Tensor:
-    """``min_i Q_i``, shape ``(batch, 1)`` (SAC's clipped double Q)."""
-    if isinstance(q_values, th.Tensor):
-        return q_values.amin(dim=0)
-    return th.min(th.cat(q_values, dim=1), dim=1, keepdim=True)[0]
-
-
-def twin_critic_loss(
-    critic: th.nn.Module, observations: th.Tensor, actions: th.Tensor, target: th.Tensor
-) -> th.Tensor:
-    """:func:`twin_td_loss` of ``critic``'s heads at ``(observations, actions)``.
-
-    Args:
-        critic: The (reward, cost or other) critic.
-        observations: Observations ``s``, shape ``(batch, *obs_shape)``.
-        actions: Actions ``a`` (scaled to [-1, 1]), shape ``(batch, action_dim)``.
-        target: The Bellman target, shape ``(batch, 1)``, without gradient.
-
-    Returns:
-        The scalar loss.
-    """
-    return twin_td_loss(stacked_q_values(critic, observations, actions), target)
 
 
 class SACBase(AtomicSaveMixin, SAC):
@@ -259,6 +222,9 @@ class SACBase(AtomicSaveMixin, SAC):
         self._running_episode_costs = np.zeros(0, dtype=np.float64)  # sized by _setup_learn
         # Mean of the losses of the last train() call, read at log time (no per-step sync)
         self._last_train_stats: dict[str, th.Tensor] | None = None
+        # Fused evaluations (not saved): "predictions", a partner critic's values until its
+        # own call in the same gradient step; a layer's cached checks
+        self._fusion: dict[str, Any] = {}
         # Prior transitions as arrays (saved with the model): observations before and after
         # each step, actions normalised to [-1, 1] as SB3 stores the agent's, dones, and
         # the rewards and costs of label_demonstrations
@@ -306,6 +272,7 @@ class SACBase(AtomicSaveMixin, SAC):
         # Parameter lists of the per-step updates, gathered once (as SAC's batch_norm_stats);
         # loading parameters copies into these same tensors
         self._critic_target_pairs = parameter_pairs(self.critic, self.critic_target)
+        self._fusion.clear()
 
     def _setup_demonstrations(self) -> None:
         """Store :attr:`demonstrations` as labelled arrays and tensors (after a load too)."""
@@ -701,13 +668,45 @@ class SACBase(AtomicSaveMixin, SAC):
             ``(current, next)``: each ``(n_heads, batch, 1)`` (or a tuple of ``(batch, 1)``
             heads, where an override returns those).
         """
+        stashed = self._fusion.pop("predictions", None)
+        if stashed is not None and all(
+            a is b for a, b in zip(stashed[:3], (critic, replay_data, next_actions), strict=True)
+        ):
+            return stashed[3]
         assert critic_target is not None, f"{type(self).__name__} bootstraps from targets"
+        partner = self._fused_partner(critic, critic_target)
+        if partner is None:
+            with th.no_grad():
+                next_q_values = stacked_q_values(
+                    critic_target, replay_data.next_observations, next_actions
+                )
+            current = stacked_q_values(critic, replay_data.observations, replay_data.actions)
+            return current, next_q_values
+        assert isinstance(critic, EnsembleCritic) and isinstance(critic_target, EnsembleCritic)
         with th.no_grad():
-            next_q_values = stacked_q_values(
-                critic_target, replay_data.next_observations, next_actions
+            next_q_values, partner_next = fused_q_values(
+                [critic_target, partner[1]], replay_data.next_observations, next_actions
             )
-        current = stacked_q_values(critic, replay_data.observations, replay_data.actions)
+        current, partner_current = fused_q_values(
+            [critic, partner[0]], replay_data.observations, replay_data.actions
+        )
+        self._fusion["predictions"] = (
+            partner[0],
+            replay_data,
+            next_actions,
+            (partner_current, partner_next),
+        )
         return current, next_q_values
+
+    def _fused_partner(self, critic: th.nn.Module, target: th.nn.Module) -> CriticPair | None:
+        """Hook: a critic and its target to evaluate with ``critic`` and ``target`` (none).
+
+        For a returned pair, :meth:`_critic_predictions` of ``(critic, target)`` evaluates
+        it on the same inputs in the same batched forwards
+        (:func:`~tcl_sb3.sac_lag.critics.fused_q_values`), and the pair's own call next in
+        the gradient step returns those values.
+        """
+        return None
 
     def actor_q_value(self, observations: th.Tensor, actions_pi: th.Tensor) -> th.Tensor:
         """The reward value the actor maximises: ``min_i Q_r,i(s, a)`` (SAC's).
@@ -781,6 +780,7 @@ class SACBase(AtomicSaveMixin, SAC):
         return [
             *super()._excluded_save_params(),
             "_critic_target_pairs",
+            "_fusion",
             "_last_train_stats",
             "demonstrations",
             "_demo_tensors",

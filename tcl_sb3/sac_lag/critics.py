@@ -26,6 +26,7 @@ from stable_baselines3.common.policies import BaseModel
 from stable_baselines3.common.preprocessing import get_action_dim
 from stable_baselines3.common.torch_layers import BaseFeaturesExtractor, FlattenExtractor
 from torch import nn
+from torch.nn import functional as F
 
 
 class EnsembleCritic(BaseModel):
@@ -181,6 +182,58 @@ class EnsembleCritic(BaseModel):
         self.load_state_dict(converted)
 
 
+QValues = th.Tensor | tuple[th.Tensor, ...]
+"""A critic's heads: one ``(n_heads, batch, 1)`` tensor, or one ``(batch, 1)`` per head."""
+
+
+def twin_td_loss(current_q_values: QValues, target: th.Tensor) -> th.Tensor:
+    """SAC's critic loss ``0.5 * sum_i MSE(Q_i, target)`` over a critic's heads.
+
+    Args:
+        current_q_values: ``Q_i(s, a)`` of each head: ``(n_heads, batch, 1)``, or a tuple
+            of ``(batch, 1)`` tensors.
+        target: The Bellman target, shape ``(batch, 1)``, without gradient.
+
+    Returns:
+        The scalar loss.
+    """
+    if isinstance(current_q_values, th.Tensor):
+        # sum_i mean_b = n_heads * (mean over heads and batch): one op for every head
+        n_heads = current_q_values.shape[0]
+        return 0.5 * n_heads * F.mse_loss(current_q_values, target.expand_as(current_q_values))
+    loss = 0.5 * sum(F.mse_loss(current_q, target) for current_q in current_q_values)
+    assert isinstance(loss, th.Tensor)
+    return loss
+
+
+def min_over_heads(q_values: QValues) -> th.Tensor:
+    """``min_i Q_i``, shape ``(batch, 1)`` (SAC's clipped double Q)."""
+    if isinstance(q_values, th.Tensor):
+        return q_values.amin(dim=0)
+    return th.min(th.cat(q_values, dim=1), dim=1, keepdim=True)[0]
+
+
+def twin_critic_loss(
+    critic: th.nn.Module, observations: th.Tensor, actions: th.Tensor, target: th.Tensor
+) -> th.Tensor:
+    """:func:`twin_td_loss` of ``critic``'s heads at ``(observations, actions)``.
+
+    Args:
+        critic: The (reward, cost or other) critic.
+        observations: Observations ``s``, shape ``(batch, *obs_shape)``.
+        actions: Actions ``a`` (scaled to [-1, 1]), shape ``(batch, action_dim)``.
+        target: The Bellman target, shape ``(batch, 1)``, without gradient.
+
+    Returns:
+        The scalar loss.
+    """
+    return twin_td_loss(stacked_q_values(critic, observations, actions), target)
+
+
+CriticPair = tuple[EnsembleCritic, EnsembleCritic]
+"""A critic and its target copy."""
+
+
 def _ensemble_forward(
     x: th.Tensor, layers: Sequence[tuple[th.Tensor, th.Tensor]], activation: nn.Module
 ) -> th.Tensor:
@@ -307,11 +360,16 @@ def polyak_update_pairs(pairs: ParameterPairs, tau: float) -> None:
 
 
 __all__ = [
+    "CriticPair",
     "EnsembleCritic",
     "ParameterPairs",
+    "QValues",
     "can_fuse",
     "fused_q_values",
+    "min_over_heads",
     "parameter_pairs",
     "polyak_update_pairs",
     "stacked_q_values",
+    "twin_critic_loss",
+    "twin_td_loss",
 ]

@@ -49,6 +49,7 @@ from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
 from tcl_sb3.sac_lag.base import QValues, SACBase, twin_td_loss
 from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
 from tcl_sb3.sac_lag.critics import (
+    CriticPair,
     EnsembleCritic,
     ParameterPairs,
     can_fuse,
@@ -284,8 +285,6 @@ class LagrangianMixin(SACBase):
                 "`policy_kwargs` must be >= 1."
             )
         self.cost_critic, self.cost_critic_target = cost_critic, cost_critic_target
-        self._fusion: tuple[tuple[int, ...], bool, bool] | None = None
-        self._fused_cost_predictions: tuple[Any, th.Tensor, tuple[QValues, QValues]] | None = None
         # Cost critics without a target (CrossQ's) have nothing to average
         self._cost_critic_target_pairs: ParameterPairs | None = (
             None if cost_critic_target is None else parameter_pairs(cost_critic, cost_critic_target)
@@ -441,8 +440,9 @@ class LagrangianMixin(SACBase):
             ``(critics, actor)``.
         """
         networks = (self.critic, self.cost_critic, self.critic_target, self.cost_critic_target)
-        key = tuple(map(id, networks))
-        if self._fusion is None or self._fusion[0] != key:
+        key = (*map(id, networks), self.constrained)
+        cached = self._fusion.get("evaluations")
+        if cached is None or cached[0] != key:
             critics = (
                 self.constrained
                 and can_fuse([self.critic, self.cost_critic])
@@ -457,46 +457,14 @@ class LagrangianMixin(SACBase):
                 and cls.cost_q_value is LagrangianMixin.cost_q_value
                 and cls._reduce_cost_q is LagrangianMixin._reduce_cost_q
             )
-            self._fusion = (key, critics, actor)
-        return self._fusion[1], self._fusion[2]
+            cached = self._fusion["evaluations"] = (key, critics, actor)
+        return cached[1], cached[2]
 
-    def _critic_predictions(
-        self,
-        critic: th.nn.Module,
-        critic_target: th.nn.Module | None,
-        replay_data: CostReplayBufferSamples,
-        next_actions: th.Tensor,
-    ) -> tuple[QValues, QValues]:
-        # Fused: the reward critics' call evaluates the cost critics on the same inputs too,
-        # and the cost critics' call (next, in the same gradient step) takes their part
-        stashed, self._fused_cost_predictions = self._fused_cost_predictions, None
-        if critic is self.cost_critic and stashed is not None:
-            stashed_data, stashed_next_actions, predictions = stashed
-            if stashed_data is replay_data and stashed_next_actions is next_actions:
-                return predictions
-        if (
-            critic is self.critic
-            and critic_target is self.critic_target
-            and self._fused_evaluations()[0]
-        ):
-            with th.no_grad():
-                next_q_values, next_cost_q_values = fused_q_values(
-                    [critic_target, self.cost_critic_target],  # type: ignore[list-item]
-                    replay_data.next_observations,
-                    next_actions,
-                )
-            q_values, cost_q_values = fused_q_values(
-                [critic, self.cost_critic],  # type: ignore[list-item]
-                replay_data.observations,
-                replay_data.actions,
-            )
-            self._fused_cost_predictions = (
-                replay_data,
-                next_actions,
-                (cost_q_values, next_cost_q_values),
-            )
-            return q_values, next_q_values
-        return super()._critic_predictions(critic, critic_target, replay_data, next_actions)
+    def _fused_partner(self, critic: th.nn.Module, target: th.nn.Module) -> CriticPair | None:
+        # The cost critics, with the reward critics where they fuse (module doc)
+        if critic is self.critic and target is self.critic_target and self._fused_evaluations()[0]:
+            return self.cost_critic, self.cost_critic_target  # type: ignore[return-value]
+        return None
 
     def actor_loss(
         self,
@@ -562,8 +530,6 @@ class LagrangianMixin(SACBase):
             "cost_critic",
             "cost_critic_target",
             "_cost_critic_target_pairs",
-            "_fusion",
-            "_fused_cost_predictions",
         ]
 
     def _get_torch_save_params(self) -> tuple[list[str], list[str]]:
