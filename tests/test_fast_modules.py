@@ -18,7 +18,7 @@ from stable_baselines3.common.utils import polyak_update
 from stable_baselines3.sac.policies import Actor
 
 from tcl_sb3 import CrossQLag, SACLag, TQCLag
-from tcl_sb3.sac_lag.actor import SquashedGaussianActor
+from tcl_sb3.sac_lag.actor import SquashedGaussianActor, samples_jointly
 from tcl_sb3.sac_lag.critics import (
     EnsembleCritic,
     can_fuse,
@@ -293,7 +293,22 @@ def test_fused_losses_are_the_unfused_ones(monkeypatch: pytest.MonkeyPatch) -> N
         return [th.zeros_like(p) if g is None else g for p, g in zip(params, grads, strict=True)]
 
     assert model._fused_evaluations() == (True, True)
+    calls = []
+
+    def counted(*args: Any) -> list[th.Tensor]:
+        calls.append(args[0])
+        return fused_q_values(*args)
+
+    monkeypatch.setattr("tcl_sb3.sac_lag.base.fused_q_values", counted)
+    monkeypatch.setattr("tcl_sb3.sac_lag.lagrangian.fused_q_values", counted)
     fused = losses()
+    # The critics' targets and predictions, then the actor loss's values: one forward each
+    assert calls == [
+        [model.critic_target, model.cost_critic_target],
+        [model.critic, model.cost_critic],
+        [model.critic, model.cost_critic],
+    ]
+    assert "predictions" not in model._fusion  # the cost critics' call took their values
     fused_grads = [gradients(loss) for loss in fused]
     monkeypatch.setattr(model, "_fused_evaluations", lambda: (False, False))
     unfused = losses()
@@ -303,16 +318,44 @@ def test_fused_losses_are_the_unfused_ones(monkeypatch: pytest.MonkeyPatch) -> N
             th.testing.assert_close(grad, expected_grad)
 
 
-def test_joint_policy_sample_draws_what_two_samples_draw() -> None:
+@pytest.mark.parametrize("batch_size", [13, 16])
+def test_joint_policy_sample_draws_what_two_samples_draw(batch_size: int) -> None:
+    # 13 rows: a noise tensor whose size is no multiple of 16 (torch's normal_ fills in 16s)
     model = SACLag("MlpPolicy", make_toy(), cost_limit=0.0, **TINY_SACLAG).learn(40)
-    batch = model.replay_buffer.sample(16)
+    batch = model.replay_buffer.sample(batch_size)
+    assert samples_jointly(model.actor)
     th.manual_seed(7)
     joint = model._sample_policy_actions(batch, update_actor=True)
+    after_joint = th.rand(3)
     th.manual_seed(7)
     actions, log_prob = model.actor.action_log_prob(batch.observations)
     next_actions, next_log_prob = model.actor.action_log_prob(batch.next_observations)
+    assert th.equal(th.rand(3), after_joint)  # the same draws, in the same order
     separate = (actions, log_prob.reshape(-1, 1), next_actions, next_log_prob.reshape(-1, 1))
     for got, expected in zip(joint, separate, strict=True):
         assert got is not None
         th.testing.assert_close(got, expected)
     assert joint[0] is not None and joint[0].requires_grad and not joint[2].requires_grad
+
+
+def test_actors_that_sample_on_their_own() -> None:
+    assert not samples_jointly(Actor(**actor_kwargs()))  # SB3's: its own two calls
+    assert samples_jointly(SquashedGaussianActor(**actor_kwargs()))
+    # Batch statistics couple the samples of a batch
+    coupled = SquashedGaussianActor(
+        **{**actor_kwargs(), "features_extractor": th.nn.Sequential(th.nn.BatchNorm1d(5))}
+    )
+    assert not samples_jointly(coupled)
+
+
+def test_critics_sharing_one_features_extractor_fuse() -> None:
+    shared = FlattenExtractor(OBS)
+    kwargs = {**critic_kwargs(2), "features_extractor": shared, "share_features_extractor": True}
+    reward, cost = EnsembleCritic(**kwargs), EnsembleCritic(**kwargs)
+    assert can_fuse([reward, cost])
+    obs, actions = th.randn(4, 5), th.rand(4, 3)
+    for got, critic in zip(
+        fused_q_values([reward, cost], obs, actions), (reward, cost), strict=True
+    ):
+        th.testing.assert_close(got, critic.q_values(obs, actions))
+    assert not can_fuse([reward, EnsembleCritic(**kwargs).double()])

@@ -44,6 +44,7 @@ from stable_baselines3.sac import SAC
 from tcl_sb3.common.checks import check_fraction
 from tcl_sb3.common.costs import costs_from_infos
 from tcl_sb3.demonstrations import Demonstrations, TransitionsLike
+from tcl_sb3.sac_lag.actor import samples_jointly
 from tcl_sb3.sac_lag.buffers import CostReplayBuffer, CostReplayBufferSamples
 from tcl_sb3.sac_lag.critics import (
     CriticPair,
@@ -445,6 +446,7 @@ class SACBase(AtomicSaveMixin, SAC):
             )
             auxiliary = self._auxiliary_critic_losses(replay_data, next_actions)
             self._optimize_critics([critic_loss, *auxiliary.values()])
+            self._fusion.pop("predictions", None)  # a partner's values its loss did not read
             losses = {"critic_loss": critic_loss, "ent_coef": ent_coef, **auxiliary}
 
             # Actor, with the critics just updated (every step, or delayed: CrossQ)
@@ -497,20 +499,9 @@ class SACBase(AtomicSaveMixin, SAC):
             of shape ``(batch, 1)``; the first two are ``None`` without an actor update.
         """
         observations = replay_data.observations
-        if update_actor and not self.use_sde and isinstance(observations, th.Tensor):
-            # One forward over s and s' (half the ops of two; the same noise stream): the
-            # actor's and temperature's losses read the s half, the targets the detached s'
-            batch_size = len(observations)
-            actions, log_probs = self.actor.action_log_prob(
-                th.cat([observations, replay_data.next_observations])
-            )
-            log_probs = log_probs.reshape(-1, 1)
-            return (
-                actions[:batch_size],
-                log_probs[:batch_size],
-                actions[batch_size:].detach(),
-                log_probs[batch_size:].detach(),
-            )
+        if update_actor and isinstance(observations, th.Tensor) and samples_jointly(self.actor):
+            # One forward over s and s' (SquashedGaussianActor.joint_action_log_prob)
+            return self.actor.joint_action_log_prob(observations, replay_data.next_observations)
         actions_pi = log_prob = None
         if update_actor:
             actions_pi, log_prob = self.actor.action_log_prob(observations)
@@ -656,7 +647,10 @@ class SACBase(AtomicSaveMixin, SAC):
         SAC's: ``Q_i(s, a)`` from ``critic`` (with gradient) and ``Q_i^target(s', a')``
         from ``critic_target`` (without). The reward critics and a layer's cost critics
         both go through here, so a learner that bootstraps differently (CrossQ: one joint
-        forward of both batches through the online critic) overrides this one piece.
+        forward of both batches through the online critic) overrides this one piece. Where
+        :meth:`_fused_partner` names a partner critic and target, both pairs run in the same
+        batched forwards, and the partner's values are kept for its own call with the same
+        batch and next actions, the next one in the gradient step.
 
         Args:
             critic: The critic (``forward(obs, actions)`` -> one ``(batch, 1)`` per head).
@@ -669,10 +663,9 @@ class SACBase(AtomicSaveMixin, SAC):
             heads, where an override returns those).
         """
         stashed = self._fusion.pop("predictions", None)
-        if stashed is not None and all(
-            a is b for a, b in zip(stashed[:3], (critic, replay_data, next_actions), strict=True)
-        ):
-            return stashed[3]
+        key = (critic, critic_target, replay_data, next_actions)
+        if stashed is not None and all(a is b for a, b in zip(stashed[:4], key, strict=True)):
+            return stashed[4]
         assert critic_target is not None, f"{type(self).__name__} bootstraps from targets"
         partner = self._fused_partner(critic, critic_target)
         if partner is None:
@@ -691,7 +684,7 @@ class SACBase(AtomicSaveMixin, SAC):
             [critic, partner[0]], replay_data.observations, replay_data.actions
         )
         self._fusion["predictions"] = (
-            partner[0],
+            *partner,
             replay_data,
             next_actions,
             (partner_current, partner_next),
@@ -701,10 +694,15 @@ class SACBase(AtomicSaveMixin, SAC):
     def _fused_partner(self, critic: th.nn.Module, target: th.nn.Module) -> CriticPair | None:
         """Hook: a critic and its target to evaluate with ``critic`` and ``target`` (none).
 
-        For a returned pair, :meth:`_critic_predictions` of ``(critic, target)`` evaluates
-        it on the same inputs in the same batched forwards
-        (:func:`~tcl_sb3.sac_lag.critics.fused_q_values`), and the pair's own call next in
-        the gradient step returns those values.
+        See :meth:`_critic_predictions`; the pairs must fuse
+        (:func:`~tcl_sb3.sac_lag.critics.can_fuse`).
+
+        Args:
+            critic: The critic of a :meth:`_critic_predictions` call.
+            target: Its target.
+
+        Returns:
+            The partner ``(critic, target)``, or ``None`` to evaluate ``critic`` alone.
         """
         return None
 

@@ -237,12 +237,21 @@ CriticPair = tuple[EnsembleCritic, EnsembleCritic]
 def _ensemble_forward(
     x: th.Tensor, layers: Sequence[tuple[th.Tensor, th.Tensor]], activation: nn.Module
 ) -> th.Tensor:
-    """The heads' MLP on ``x`` ``(n_heads, batch, in)``: ``(n_heads, batch, out)``.
+    """The heads' MLP on ``x``.
 
     A hidden layer is one ``baddbmm`` for all heads; a ReLU runs in place on its fresh output
     (one tensor fewer per layer). A last layer of width 1 (a Q-value) is an element-wise
     product and a sum over its inputs: the same function as its ``(batch, in) x (in, 1)``
     product, whose backward would otherwise be an outer product through ``bmm``.
+
+    Args:
+        x: Inputs, ``(n_heads, batch, in)``.
+        layers: Each layer's ``(weight, bias)``, ``(n_heads, in, out)`` and
+            ``(n_heads, 1, out)``.
+        activation: The activation between layers.
+
+    Returns:
+        ``(n_heads, batch, out)``.
     """
     in_place_relu = type(activation) is nn.ReLU
     last = len(layers) - 1
@@ -258,15 +267,21 @@ def _ensemble_forward(
 def can_fuse(critics: Sequence[nn.Module]) -> bool:
     """Whether :func:`fused_q_values` can evaluate ``critics`` as one ensemble.
 
-    True for :class:`EnsembleCritic` instances with the same layer sizes (their head counts
-    may differ), the same activation and the same features: one shared features extractor,
-    or parameter-free flatten extractors of the same observations.
+    True for :class:`EnsembleCritic` instances with the same layer sizes, dtype and device
+    (their head counts may differ), the same activation and the same features: one shared
+    features extractor, or parameter-free flatten extractors of the same observations.
+
+    Args:
+        critics: The critics.
+
+    Returns:
+        Whether they fuse.
     """
     if not critics or not all(type(critic) is EnsembleCritic for critic in critics):
         return False
     first = critics[0]
     assert isinstance(first, EnsembleCritic)
-    shapes = [tuple(param.shape[1:]) for param, _ in first.layers()]
+    layout = [(param.shape[1:], param.dtype, param.device) for param, _ in first.layers()]
     for critic in critics[1:]:
         assert isinstance(critic, EnsembleCritic)
         same_features = critic.features_extractor is first.features_extractor or (
@@ -279,7 +294,8 @@ def can_fuse(critics: Sequence[nn.Module]) -> bool:
             and critic.share_features_extractor == first.share_features_extractor
             and critic.normalize_images == first.normalize_images
             and type(critic.activation) is type(first.activation)
-            and [tuple(param.shape[1:]) for param, _ in critic.layers()] == shapes
+            and [(param.shape[1:], param.dtype, param.device) for param, _ in critic.layers()]
+            == layout
         ):
             return False
     return True
@@ -352,10 +368,15 @@ def polyak_update_pairs(pairs: ParameterPairs, tau: float) -> None:
         tau: The soft update coefficient: ``target <- (1 - tau) target + tau source``.
     """
     sources, targets = pairs
+    if not targets:
+        return
     with th.no_grad():
-        # A 0-dim factor of the targets' dtype: the same product as the Python scalar (cast
-        # to that dtype), without one scalar conversion per tensor
-        th._foreach_mul_(targets, th.tensor(1.0 - tau, dtype=targets[0].dtype))
+        # float32/float64 on the CPU: a 0-dim factor of that dtype is the same product as
+        # the Python scalar, without one scalar conversion per tensor
+        first = targets[0]
+        plain = first.device.type == "cpu" and first.dtype in (th.float32, th.float64)
+        factor = th.tensor(1.0 - tau, dtype=first.dtype) if plain else 1.0 - tau
+        th._foreach_mul_(targets, factor)
         th._foreach_add_(targets, sources, alpha=tau)
 
 

@@ -143,7 +143,7 @@ class FusedAdam(th.optim.Adam):
         )
 
 
-_ONE = th.ones((), dtype=th.float32)
+_ONE = th.ones((), dtype=th.float32, device="cpu")
 
 
 def _laid_out_as(grad: th.Tensor, param: th.Tensor) -> th.Tensor:
