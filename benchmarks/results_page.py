@@ -94,6 +94,8 @@ FOLDERS: dict[str, dict[str, Any]] = {
             "--learners SACLag-PID10 CrossQLag-PID10 --envs TCL/Wipe-v0 TCL/WallFollow-v0 "
             "--seeds 0 1 2",
             "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
+            "--learners SACLag-PID10 --envs TCL/TrayCarry-v0 --seeds 0 1 2",
+            "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
             "--report --figure docs/img/sample_efficiency.png",
         ],
         "commit": "the record's",
