@@ -439,10 +439,14 @@ class LagrangianMixin(SACBase):
         Returns:
             ``(critics, actor)``.
         """
-        networks = (self.critic, self.cost_critic, self.critic_target, self.cost_critic_target)
-        key = (*map(id, networks), self.constrained)
+        # Keyed by the networks themselves (not their ids, which a new module may reuse)
+        key = (self.critic, self.cost_critic, self.critic_target, self.cost_critic_target)
         cached = self._fusion.get("evaluations")
-        if cached is None or cached[0] != key:
+        if (
+            cached is None
+            or cached[1] != self.constrained
+            or not all(a is b for a, b in zip(cached[0], key, strict=True))
+        ):
             critics = (
                 self.constrained
                 and can_fuse([self.critic, self.cost_critic])
@@ -457,8 +461,8 @@ class LagrangianMixin(SACBase):
                 and cls.cost_q_value is LagrangianMixin.cost_q_value
                 and cls._reduce_cost_q is LagrangianMixin._reduce_cost_q
             )
-            cached = self._fusion["evaluations"] = (key, critics, actor)
-        return cached[1], cached[2]
+            cached = self._fusion["evaluations"] = (key, self.constrained, critics, actor)
+        return cached[2], cached[3]
 
     def _fused_partner(self, critic: th.nn.Module, target: th.nn.Module) -> CriticPair | None:
         # The cost critics, with the reward critics where they fuse (module doc)
