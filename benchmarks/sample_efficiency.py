@@ -49,8 +49,7 @@ from tcl_sb3.benchmark.jsonl_jobs import (
 #: The learners on offer (module, class): the constrained off-policy learners of tcl_sb3.
 #: ``SACLag-SB3`` is SACLag with SB3's own modules (actor, critics, Adam), the same functions
 #: as SACLag's lean defaults; ``SACLag-PID10`` and ``CrossQLag-PID10`` use 10x the
-#: transfer's PID gains, ``SACLag-PID10-max3`` the same with the multiplier capped at 3
-#: (:data:`LEARNER_KWARGS`).
+#: transfer's PID gains (:data:`LEARNER_KWARGS`).
 LEARNERS = {
     "SACLag": ("tcl_sb3.sac_lag", "SACLag"),
     "SACLag-SB3": ("tcl_sb3.sac_lag", "SACLag"),
@@ -58,7 +57,6 @@ LEARNERS = {
     "TQCLag": ("tcl_sb3.tqc_lag", "TQCLag"),
     "CrossQLag": ("tcl_sb3.crossq_lag", "CrossQLag"),
     "CrossQLag-PID10": ("tcl_sb3.crossq_lag", "CrossQLag"),
-    "SACLag-PID10-max3": ("tcl_sb3.sac_lag", "SACLag"),
 }
 
 
@@ -66,12 +64,7 @@ LEARNERS = {
 PID10: dict[str, Any] = {"lagrange_update": "pid", "pid_kp": 10.0, "pid_ki": 1e-3}
 
 #: Arguments a learner variant sets over the transfer's (its multiplier's included).
-LEARNER_KWARGS: dict[str, dict[str, Any]] = {
-    "SACLag-PID10": PID10,
-    "CrossQLag-PID10": PID10,
-    # The same gains, the multiplier (and the PID integral) capped at 3
-    "SACLag-PID10-max3": {**PID10, "lambda_max": 3.0},
-}
+LEARNER_KWARGS: dict[str, dict[str, Any]] = {"SACLag-PID10": PID10, "CrossQLag-PID10": PID10}
 
 
 def sb3_modules() -> dict[str, Any]:

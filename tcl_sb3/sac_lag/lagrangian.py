@@ -46,7 +46,7 @@ from tcl_sb3.common.checks import (
     is_finite_number,
 )
 from tcl_sb3.common.lagrange import LagrangeMultiplier, LagrangeUpdate
-from tcl_sb3.sac_lag.base import QValues, SACBase, twin_td_loss
+from tcl_sb3.sac_lag.base import QValues, SACBase, min_over_heads, twin_td_loss
 from tcl_sb3.sac_lag.buffers import CostReplayBufferSamples
 from tcl_sb3.sac_lag.critics import (
     CriticPair,
@@ -507,7 +507,7 @@ class LagrangianMixin(SACBase):
                 observations,
                 actions_pi,
             )
-            q_pi, cost_q_pi = q_values.amin(dim=0), self._reduce_cost_q(cost_q_values)
+            q_pi, cost_q_pi = min_over_heads(q_values), self._reduce_cost_q(cost_q_values)
         else:
             q_pi = self.actor_q_value(observations, actions_pi)
             cost_q_pi = self.cost_q_value(observations, actions_pi)

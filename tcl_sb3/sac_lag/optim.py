@@ -113,7 +113,7 @@ class FusedAdam(th.optim.Adam):
             exp_avg_sqs.append(state["exp_avg_sq"])
             steps.append(state["step"])
         beta1, beta2 = group["betas"]
-        if all(step.device.type == "cpu" for step in steps):
+        if steps[0].device.type == "cpu":  # a group's parameters share one device
             # A list of tensors: a Python scalar would be converted to a tensor once per step
             th._foreach_add_(steps, [_ONE] * len(steps))
         else:
