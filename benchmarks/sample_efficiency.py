@@ -54,6 +54,7 @@ LEARNERS = {
     "SACLag": ("tcl_sb3.sac_lag", "SACLag"),
     "SACLag-SB3": ("tcl_sb3.sac_lag", "SACLag"),
     "SACLag-PID10": ("tcl_sb3.sac_lag", "SACLag"),
+    "SACLag-UTD2": ("tcl_sb3.sac_lag", "SACLag"),
     "TQCLag": ("tcl_sb3.tqc_lag", "TQCLag"),
     "CrossQLag": ("tcl_sb3.crossq_lag", "CrossQLag"),
     "CrossQLag-PID10": ("tcl_sb3.crossq_lag", "CrossQLag"),
@@ -64,7 +65,12 @@ LEARNERS = {
 PID10: dict[str, Any] = {"lagrange_update": "pid", "pid_kp": 10.0, "pid_ki": 1e-3}
 
 #: Arguments a learner variant sets over the transfer's (its multiplier's included).
-LEARNER_KWARGS: dict[str, dict[str, Any]] = {"SACLag-PID10": PID10, "CrossQLag-PID10": PID10}
+LEARNER_KWARGS: dict[str, dict[str, Any]] = {
+    "SACLag-PID10": PID10,
+    "CrossQLag-PID10": PID10,
+    # Two gradient steps per env step (update-to-data ratio 2), the transfer's multiplier
+    "SACLag-UTD2": {"gradient_steps": 2},
+}
 
 
 def sb3_modules() -> dict[str, Any]:
