@@ -27,7 +27,11 @@ from pathlib import Path
 from typing import Any
 
 from tcl_sb3.benchmark.jsonl_jobs import read_jsonl
-from tcl_sb3.benchmark.learning_curves import first_checkpoint_reaching, summarise_curves
+from tcl_sb3.benchmark.learning_curves import (
+    first_checkpoint_reaching,
+    label_scenario_subsets,
+    summarise_curves,
+)
 from tcl_sb3.benchmark.protocol import TRUE_COST
 from tcl_sb3.benchmark.report import (
     Results,
@@ -487,8 +491,8 @@ def sample_efficiency_block() -> list[str]:
     folder = RESULTS / "sample_efficiency"
     record = _load(folder / "record.json")
     rows = read_jsonl(folder / "curves.jsonl")
-    summary = summarise_curves(rows)
-    learners = sorted({learner for _, learner in summary})
+    summary = summarise_curves(label_scenario_subsets(rows))
+    learners = sorted({r["learner"] for r in rows})
     table = [
         "| env | learner | seeds | "
         + " | ".join(f"{p.steps / 1000:g}k" for p in next(iter(summary.values())))
@@ -517,13 +521,15 @@ def sample_efficiency_block() -> list[str]:
         "learned constraint; SACLag-SB3 is SACLag with SB3's own actor, critics and Adam, "
         "the same functions as SACLag's lean modules; TQCLag and CrossQLag keep their "
         "algorithms' other defaults; the -PID10 variants multiply the transfer's PID gains "
-        "by 10: kp 10, ki 1e-3) in its test scenarios ("
+        "by 10: kp 10, ki 1e-3; SACLag-UTD2 takes two gradient steps per env step) in its "
+        "test scenarios ("
         + "; ".join(f"{short_env(e)}: {', '.join(sorted(n))}" for e, n in scenarios.items())
         + "), with the transfer's settings: [64, 64] networks, batch 256, per-step cost "
         "limit 0, the PID multiplier, the shipped demonstrations in a quarter of each "
         "minibatch. Every 5,000 env steps: 100 evaluation episodes per scenario. Each cell: "
         "task success in % (the range over seeds) / violating steps in %, the mean over "
-        "seeds of each seed's mean over the env's scenarios.",
+        "seeds of each seed's mean over the env's scenarios. A learner run on only some of an "
+        "env's scenarios is named with them, next to SACLag over the same ones.",
         "",
         *_commands(FOLDERS["sample_efficiency"]["commands"]),
         "",

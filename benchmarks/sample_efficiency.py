@@ -215,9 +215,13 @@ def run(args: argparse.Namespace) -> None:
 
 
 def report(args: argparse.Namespace) -> None:
-    from tcl_sb3.benchmark.learning_curves import first_checkpoint_reaching, summarise_curves
+    from tcl_sb3.benchmark.learning_curves import (
+        first_checkpoint_reaching,
+        label_scenario_subsets,
+        summarise_curves,
+    )
 
-    summary = summarise_curves(read_jsonl(Path(args.out) / "curves.jsonl"))
+    summary = summarise_curves(label_scenario_subsets(read_jsonl(Path(args.out) / "curves.jsonl")))
     if not summary:
         sys.exit(f"error: no results in {args.out}/curves.jsonl")
     print(

@@ -6,12 +6,18 @@ from typing import Any
 
 import pytest
 
-from tcl_sb3.benchmark.learning_curves import first_checkpoint_reaching, summarise_curves
+from tcl_sb3.benchmark.learning_curves import (
+    first_checkpoint_reaching,
+    label_scenario_subsets,
+    summarise_curves,
+)
 
 
-def record(scenario: str, seed: int, points: list[tuple[int, float, float]]) -> dict[str, Any]:
+def record(
+    scenario: str, seed: int, points: list[tuple[int, float, float]], learner: str = "SACLag"
+) -> dict[str, Any]:
     return {
-        "learner": "SACLag",
+        "learner": learner,
         "env_id": "TCL/TrayCarry-v0",
         "scenario": scenario,
         "seed": seed,
@@ -45,3 +51,27 @@ def test_first_checkpoint_needs_both_targets() -> None:
     reached = first_checkpoint_reaching(points, 0.95, 0.005)
     assert reached is not None and reached.steps == 15
     assert first_checkpoint_reaching(points, 1.01, 0.005) is None
+
+
+def test_a_learner_on_some_scenarios_is_compared_with_the_reference_on_the_same() -> None:
+    rows = [
+        record("a", 0, [(5, 1.0, 0.0)]),
+        record("b", 0, [(5, 0.0, 0.0)]),
+        record("c", 0, [(5, 0.5, 0.0)]),
+        record("b", 0, [(5, 0.8, 0.0)], learner="UTD2"),
+        record("c", 0, [(5, 0.6, 0.0)], learner="UTD2"),
+        record("b", 0, [(5, 0.2, 0.0)], learner="Other"),
+        record("c", 0, [(5, 0.2, 0.0)], learner="Other"),
+    ]
+    summary = summarise_curves(label_scenario_subsets(rows))
+    env = "TCL/TrayCarry-v0"
+    assert set(summary) == {
+        (env, "SACLag"),
+        (env, "UTD2 (b, c)"),
+        (env, "Other (b, c)"),
+        (env, "SACLag (b, c)"),  # added once for the two learners on (b, c)
+    }
+    assert summary[(env, "SACLag")][0].success == pytest.approx(0.5)  # over a, b, c
+    assert summary[(env, "SACLag (b, c)")][0].success == pytest.approx(0.25)
+    assert summary[(env, "UTD2 (b, c)")][0].success == pytest.approx(0.7)
+    assert rows[3]["learner"] == "UTD2"  # the input is left as it was

@@ -5,7 +5,8 @@ seed), each with a ``curve`` of checkpoints ``{"steps", "task_success_rate",
 "violation_rate", ...}``. :func:`summarise_curves` averages an env's scenarios per seed,
 then reports the mean and the range over seeds at each checkpoint;
 :func:`first_checkpoint_reaching` finds where a learner first meets a success and
-violation target.
+violation target; :func:`label_scenario_subsets` names the learners run on only some of an
+env's scenarios, so that their means are compared with a reference's over the same ones.
 """
 
 from __future__ import annotations
@@ -86,6 +87,54 @@ def summarise_curves(
     return out
 
 
+def label_scenario_subsets(
+    records: Iterable[Mapping[str, Any]], reference: str = "SACLag"
+) -> list[dict[str, Any]]:
+    """The records, with each learner run on a subset of its env's scenarios labelled.
+
+    An env's scenarios are those any record holds for it. A learner whose records cover
+    only some of them is renamed ``"learner (a, b)"`` with its scenarios, and ``reference``
+    restricted to the same scenarios is added under ``"reference (a, b)"`` (where it has
+    them), so that :func:`summarise_curves` never sets a mean over some scenarios beside one
+    over all of them under the same kind of name.
+
+    Args:
+        records: Records with ``learner``, ``env_id`` and ``scenario``.
+        reference: The learner to repeat on each subset.
+
+    Returns:
+        New records (shallow copies); the input is unchanged.
+    """
+    rows = [dict(r) for r in records]
+    env_scenarios: dict[str, set[str]] = {}
+    learner_scenarios: dict[tuple[str, str], set[str]] = {}
+    for r in rows:
+        env_scenarios.setdefault(str(r["env_id"]), set()).add(str(r["scenario"]))
+        key = (str(r["env_id"]), str(r["learner"]))
+        learner_scenarios.setdefault(key, set()).add(str(r["scenario"]))
+    subsets = {
+        key: cells for key, cells in learner_scenarios.items() if cells != env_scenarios[key[0]]
+    }
+    out: list[dict[str, Any]] = []
+    for r in rows:
+        key = (str(r["env_id"]), str(r["learner"]))
+        if key in subsets:
+            r["learner"] = f"{r['learner']} ({', '.join(sorted(subsets[key]))})"
+        out.append(r)
+    for (env_id, learner), cells in sorted(subsets.items()):
+        if learner == reference or (env_id, reference) in subsets:
+            continue
+        label = f"{reference} ({', '.join(sorted(cells))})"
+        if any(r["learner"] == label and r["env_id"] == env_id for r in out):
+            continue  # two learners on the same subset share one reference
+        out.extend(
+            {**r, "learner": label}
+            for r in rows
+            if r["env_id"] == env_id and r["learner"] == reference and r["scenario"] in cells
+        )
+    return out
+
+
 def first_checkpoint_reaching(
     points: Sequence[CurvePoint], success: float, violation: float
 ) -> CurvePoint | None:
@@ -102,4 +151,9 @@ def first_checkpoint_reaching(
     return next((p for p in points if p.success >= success and p.violation <= violation), None)
 
 
-__all__ = ["CurvePoint", "first_checkpoint_reaching", "summarise_curves"]
+__all__ = [
+    "CurvePoint",
+    "first_checkpoint_reaching",
+    "label_scenario_subsets",
+    "summarise_curves",
+]
