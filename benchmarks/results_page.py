@@ -100,6 +100,9 @@ FOLDERS: dict[str, dict[str, Any]] = {
             "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
             "--learners SACLag-PID10 --envs TCL/TrayCarry-v0 --seeds 0 1 2",
             "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
+            "--learners SACLag-UTD2 --envs TCL/TrayCarry-v0 --scenarios bar-random T-random "
+            "L-random --seeds 0 1 2",
+            "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
             "--report --figure docs/img/sample_efficiency.png",
         ],
         "commit": "the record's",

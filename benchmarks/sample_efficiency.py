@@ -295,8 +295,10 @@ def figure(summary: dict[tuple[str, str], list[Any]], path: Path) -> None:
         matplotlib.lines.Line2D([], [], color=color, marker="o", ms=3, label=learner)
         for learner, color in colors.items()
     ]
-    fig.legend(handles=handles, loc="lower center", ncol=len(handles), frameon=False)
-    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    ncol = min(len(handles), 4)
+    rows = -(-len(handles) // ncol)  # the legend's rows under the panels
+    fig.legend(handles=handles, loc="lower center", ncol=ncol, frameon=False)
+    fig.tight_layout(rect=(0, 0.035 * rows + 0.02, 1, 1))
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
 
