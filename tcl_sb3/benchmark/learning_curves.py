@@ -121,12 +121,12 @@ def label_scenario_subsets(
         if key in subsets:
             r["learner"] = f"{r['learner']} ({', '.join(sorted(subsets[key]))})"
         out.append(r)
+    added: set[tuple[str, str]] = set()  # two learners on one subset share one reference
     for (env_id, learner), cells in sorted(subsets.items()):
-        if learner == reference or (env_id, reference) in subsets:
-            continue
         label = f"{reference} ({', '.join(sorted(cells))})"
-        if any(r["learner"] == label and r["env_id"] == env_id for r in out):
-            continue  # two learners on the same subset share one reference
+        if learner == reference or (env_id, reference) in subsets or (env_id, label) in added:
+            continue
+        added.add((env_id, label))
         out.extend(
             {**r, "learner": label}
             for r in rows
