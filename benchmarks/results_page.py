@@ -103,6 +103,8 @@ FOLDERS: dict[str, dict[str, Any]] = {
             "--learners SACLag-UTD2 --envs TCL/TrayCarry-v0 --scenarios bar-random T-random "
             "L-random --seeds 0 1 2",
             "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
+            "--learners SACLag-UTD2 --envs TCL/WallFollow-v0 --seeds 0 1 2",
+            "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
             "--report --figure docs/img/sample_efficiency.png",
         ],
         "commit": "the record's",
