@@ -53,12 +53,24 @@ def demo(args: argparse.Namespace) -> int:
     """The main job (``tcl demo``): learn, transfer, evaluate; see :mod:`tcl_sb3.pipeline`."""
     import logging
 
+    import gymnasium as gym
+
     from tcl_sb3.common.progress import ProgressBars
     from tcl_sb3.pipeline import PipelineConfig, run_pipeline
 
+    scenario = args.scenario
+    if scenario is None:
+        from tcl_sb3.benchmark.stats import env_declaration
+
+        # An unregistered id keeps None, for the config's "unknown env" error.
+        scenario = env_declaration(args.env, "trajectory_scenario")
+        if scenario is None and args.env in gym.registry:
+            raise UsageError(
+                f"--env {args.env} declares no default novel scenario: pass --scenario."
+            )
     config = PipelineConfig(
         env_id=args.env,
-        scenario=args.scenario,
+        scenario=scenario or "",
         tcl_steps=args.tcl_steps,
         transfer_steps=args.transfer_steps,
         episodes=args.episodes,
@@ -237,7 +249,11 @@ def build_parser() -> argparse.ArgumentParser:
         "demo", help="the main job: learn a constraint, transfer it, evaluate (embedded defaults)"
     )
     p.add_argument("--env", default="TCL/WallFollow-v0", help="environment id")
-    p.add_argument("--scenario", default="sinusoidal", help="novel scenario of the env")
+    p.add_argument(
+        "--scenario",
+        help="novel scenario of the env (default: its class's `trajectory_scenario`, e.g. "
+        "WallFollow's 'sinusoidal')",
+    )
     p.add_argument(
         "--tcl-steps",
         type=int,

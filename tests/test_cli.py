@@ -115,6 +115,45 @@ def test_user_errors_are_one_line_with_status_2(
 
 
 @pytest.mark.parametrize(
+    ("env_id", "scenario"),
+    [
+        ("TCL/WallFollow-v0", "sinusoidal"),
+        ("TCL/TrayCarry-v0", "T-random"),
+        ("TCL/Wipe-v0", "sinusoidal"),
+        ("TCL/PandaTrayCarry-v0", "T-random"),
+    ],
+)
+def test_demo_defaults_to_the_envs_declared_novel_scenario(
+    env_id: str, scenario: str, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from tcl_sb3 import pipeline
+
+    seen: list[Any] = []
+
+    def record(config: Any, *args: Any) -> Any:
+        seen.append(config)
+        raise SystemExit(0)
+
+    monkeypatch.setattr(pipeline, "run_pipeline", record)
+    with pytest.raises(SystemExit):
+        main(["demo", "--env", env_id, "--out", str(tmp_path / "out")])
+    assert [c.scenario for c in seen] == [scenario]
+
+
+def test_demo_without_a_declared_scenario_asks_for_one(
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
+    capsys: pytest.CaptureFixture[str],
+    no_work: None,
+) -> None:
+    from tcl_gym.envs.wall_follow import WallFollowEnv
+
+    monkeypatch.setattr(WallFollowEnv, "trajectory_scenario", None)
+    code = main(["demo", "--out", str(tmp_path / "out")])
+    assert_usage_error(code, capsys.readouterr().err, "declares no default novel scenario")
+
+
+@pytest.mark.parametrize(
     ("argv", "fragment"),
     [([], "the following arguments are required: command"), (["train"], "invalid choice")],
 )

@@ -191,17 +191,34 @@ def test_decode_info_rejects_garbage() -> None:
         serialize.decode_info("[1, 2]")
 
 
-@pytest.mark.parametrize("env_id", ["TCL/TrayCarry-v0", "TCL/WallFollow-v0", "TCL/Wipe-v0"])
+#: Each shipped set and its size: the paper's 32 demonstrations of each 2D task, and 16
+#: with random start and goal on the Panda, as on the paper's robot.
+SHIPPED = {
+    "TCL/TrayCarry-v0": 32,
+    "TCL/WallFollow-v0": 32,
+    "TCL/Wipe-v0": 32,
+    "TCL/PandaTrayCarry-v0": 16,
+}
+
+
+def test_every_shipped_set_is_tested() -> None:
+    assert demos.shipped_env_ids() == sorted(SHIPPED)
+
+
+@pytest.mark.parametrize("env_id", sorted(SHIPPED))
 def test_shipped_demonstrations(env_id: str) -> None:
     import gymnasium as gym
 
     from tcl_gym.experts import make_expert
     from tcl_sb3.experts import demonstration_expert
 
+    if env_id.startswith("TCL/Panda"):
+        pytest.importorskip("mujoco")
+        pytest.importorskip("gymnasium_robotics")
     trajs = demos.load_demonstrations(env_id)
     record = demos.demonstration_record(env_id)
     env = gym.make(env_id, **record["env_kwargs"])
-    assert len(trajs) == 32 and record["success_rate"] == 1.0
+    assert len(trajs) == SHIPPED[env_id] and record["success_rate"] == 1.0
     for traj in trajs:
         assert traj.obs.shape == (101, *env.observation_space.shape)
         assert all(info["cost"] == 0.0 for info in traj.infos)
@@ -219,7 +236,7 @@ def test_shipped_demonstrations(env_id: str) -> None:
         env_kwargs=record["env_kwargs"],
         deterministic=record["extra"].get("deterministic", True),
     )
-    if record["expert"].startswith("scripted"):  # no torch: exact on the Intel and AMD hosts
+    if record["expert"].startswith("scripted"):  # no torch: exact on Intel and AMD CPUs
         np.testing.assert_array_equal(fresh[0].obs, trajs[0].obs)
         np.testing.assert_array_equal(fresh[0].acts, trajs[0].acts)
     else:

@@ -228,7 +228,8 @@ class ConstrainedEnv(gym.Env[np.ndarray, np.ndarray], abc.ABC):
     correlation_scenario: ClassVar[str | None] = None
     #: The novel scenario whose episodes the benchmark report's trajectory figure draws
     #: (paper Fig. comparison), a name of ``scenarios``; ``None``, or a scenario the
-    #: results lack: the first scenario of the results other than ``"demo"``.
+    #: results lack: the first scenario of the results other than ``"demo"``. It is also
+    #: the scenario ``tcl demo`` transfers to without ``--scenario``.
     trajectory_scenario: ClassVar[str | None] = None
     #: Whether the benchmark report gives the task success of each test scenario as a
     #: grid of objects x start-goal conditions (paper Fig. eval), read from the scenario's

@@ -194,6 +194,13 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     because the Panda holds a level tray only within about ``±0.5`` m of its centre line,
     and its Cartesian inertia grows quickly towards there.
 
+    ## Scenarios
+
+    ``PandaTrayCarryEnv.scenarios`` maps names to kwargs: ``"random"`` (the bar with random
+    start and goal: the condition of the shipped demonstrations, as on the paper's robot),
+    ``"demo"`` (the bar between ``demo_start`` and ``demo_goal``), and the unseen objects
+    ``"T-random"``, ``"T-demo"``, ``"L-random"``, ``"L-demo"``.
+
     ## Measured
 
     The scripted experts' success and violation rates and the env's speed are measured
@@ -207,12 +214,14 @@ class PandaTrayCarryEnv(TrayCarryTask, PandaEnv):
     """
 
     scripted_expert: ClassVar[str | None] = "tcl_gym.experts.panda_tray_carry:PandaTrayCarryExpert"
-    trajectory_scenario: ClassVar[str | None] = "random"
+    trajectory_scenario: ClassVar[str | None] = "T-random"
     scenarios: ClassVar[dict[str, dict[str, Any]]] = {
         "random": {},
         "demo": {"start_goal": "demo"},
         "T-random": {"object": "T"},
         "T-demo": {"object": "T", "start_goal": "demo"},
+        "L-random": {"object": "L"},
+        "L-demo": {"object": "L", "start_goal": "demo"},
     }
 
     #: Where the rail's centre lies (world frame, m) and the tool frame's offset from the
