@@ -105,6 +105,8 @@ FOLDERS: dict[str, dict[str, Any]] = {
             "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
             "--learners SACLag-UTD2 --envs TCL/WallFollow-v0 --seeds 0 1 2",
             "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
+            "--learners SACLag-UTD2 --envs TCL/Wipe-v0 --seeds 0 1 2",
+            "python benchmarks/sample_efficiency.py --out benchmarks/results/sample_efficiency "
             "--report --figure docs/img/sample_efficiency.png",
         ],
         "commit": "the record's",
