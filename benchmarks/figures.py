@@ -16,6 +16,14 @@ expert carrying the bar and the greedy policy toppling it (``panda_tray_carry.pn
 2D WallFollow expert run unchanged along a sinusoidal wall and the greedy policy leaving
 the band (``panda_wall_follow.png``).
 
+``rollout``: one episode of a saved SACLag policy (e.g. ``tcl demo``'s
+``transfer_policy.zip``) recorded with Gymnasium's ``RecordVideo`` (``<out>.mp4``; ``--gif`` also
+writes ``<out>.gif``), and a still of frames along the episode side by side
+(``<out>.png``); it prints the episode's task success and violating steps::
+
+    MUJOCO_GL=egl python benchmarks/figures.py rollout runs/demo/transfer_policy.zip \
+        --env TCL/PandaTrayCarry-v0 --env-kwargs '{"object": "T"}' --out docs/img/panda_t
+
 ``constraint``: ``tcl demo``'s figure (:func:`tcl_sb3.pipeline.plot_constraint`) for a
 constraint file: the learned cost against the variable the true constraint reads, on
 samples of the demonstration expert and of uniform random actions in a scenario (and of a
@@ -157,6 +165,64 @@ def constraint(args: argparse.Namespace) -> None:
     print(json.dumps({"figure": str(path), "flags": flag_agreement(samples, learned.threshold)}))
 
 
+def rollout(args: argparse.Namespace) -> None:
+    os.environ.setdefault("MUJOCO_GL", "egl")  # before mujoco is imported: render offscreen
+    import tempfile
+
+    from moviepy import VideoFileClip
+    from PIL import Image
+
+    from tcl_sb3.sac_lag import SACLag
+
+    env_kwargs = json.loads(args.env_kwargs)
+    if args.env.startswith("TCL/Panda"):
+        env_kwargs.setdefault("render_width", args.width)
+        env_kwargs.setdefault("render_height", args.height)
+    policy = SACLag.load(args.policy, device="cpu")  # a file of ours: SB3's format pickles
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with tempfile.TemporaryDirectory() as tmp:
+        videos = str(Path(tmp) / "videos")  # a new folder: RecordVideo warns on an old one
+        env = gym.wrappers.RecordVideo(
+            gym.make(args.env, render_mode="rgb_array", **env_kwargs),
+            videos,
+            episode_trigger=lambda episode: episode == 0,
+            name_prefix=out.name,
+            disable_logger=True,
+        )
+        obs, _ = env.reset(seed=args.seed)
+        stills: list[Any] = []
+        info: dict[str, Any] = {}
+        costs, done, t = 0.0, False, 0
+        while not done:
+            if t in args.stills:
+                stills.append(env.render())
+            action, _ = policy.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(action)
+            costs += float(info["cost"])
+            done, t = terminated or truncated, t + 1
+        stills.append(env.render())
+        env.close()
+        (mp4,) = Path(videos).glob("*.mp4")
+        mp4.replace(out.with_suffix(".mp4"))
+    files = [out.with_suffix(".mp4"), out.with_suffix(".png")]
+    if args.gif:
+        clip = VideoFileClip(str(files[0]))
+        clip.write_gif(str(out.with_suffix(".gif")), fps=args.gif_fps, logger=None)
+        clip.close()
+        files.append(out.with_suffix(".gif"))
+    Image.fromarray(np.concatenate(stills, axis=1)).save(out.with_suffix(".png"))
+    print(
+        json.dumps(
+            {
+                "files": [str(f) for f in files],
+                "is_success": bool(info.get("is_success")),
+                "violating_steps": costs / t,
+            }
+        )
+    )
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     sub = parser.add_subparsers(dest="command", required=True)
@@ -175,6 +241,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seed", type=int, default=10_000, help="first reset seed")
     p.add_argument("--out", required=True, help="the PNG")
     p.set_defaults(func=constraint)
+    p = sub.add_parser("rollout", help="a saved policy's episode: MP4 (RecordVideo) and a still")
+    p.add_argument("policy", help="a saved SACLag (.zip)")
+    p.add_argument("--env", required=True)
+    p.add_argument("--env-kwargs", default="{}", help="the scenario, JSON")
+    p.add_argument("--seed", type=int, default=10_000, help="reset seed of the episode")
+    p.add_argument(
+        "--stills", type=int, nargs="+", default=[0, 15, 30], help="steps of the still's frames"
+    )
+    p.add_argument("--width", type=int, default=320, help="Panda frame width (pixels)")
+    p.add_argument("--height", type=int, default=240, help="Panda frame height (pixels)")
+    p.add_argument("--gif", action="store_true", help="also write a GIF of the video")
+    p.add_argument("--gif-fps", type=int, default=10, help="frames per second of the GIF")
+    p.add_argument("--out", required=True, help="path without suffix")
+    p.set_defaults(func=rollout)
     args = parser.parse_args(argv)
     args.func(args)
     return 0

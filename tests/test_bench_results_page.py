@@ -75,3 +75,40 @@ def test_sample_efficiency_rejects_an_unknown_scenario_before_writing(tmp_path: 
     assert done.returncode != 0
     assert "not test scenarios" in done.stderr
     assert not out.exists()
+
+
+def test_figures_rollout_records_a_video_and_a_still(tmp_path: Path) -> None:
+    pytest.importorskip("moviepy")
+    import json
+
+    from tcl_sb3.sac_lag import SACLag
+
+    model = SACLag("MlpPolicy", "TCL/WallFollow-v0", learning_starts=10, seed=0, device="cpu")
+    model.learn(20)
+    model.save(tmp_path / "policy.zip")
+    out = tmp_path / "pictures" / "roll"
+    done = _run(
+        "benchmarks/figures.py",
+        "rollout",
+        str(tmp_path / "policy.zip"),
+        "--env",
+        "TCL/WallFollow-v0",
+        "--stills",
+        "0",
+        "50",
+        "--out",
+        str(out),
+    )
+    assert done.returncode == 0, done.stderr
+    summary = json.loads(done.stdout.strip().splitlines()[-1])
+    assert summary["files"] == [str(out.with_suffix(".mp4")), str(out.with_suffix(".png"))]
+    assert 0.0 <= summary["violating_steps"] <= 1.0
+    assert out.with_suffix(".mp4").stat().st_size > 1000
+    import gymnasium as gym
+    from PIL import Image
+
+    env = gym.make("TCL/WallFollow-v0", render_mode="rgb_array")
+    env.reset(seed=0)
+    height, width, _ = env.render().shape
+    # The two stills and the last frame, side by side
+    assert Image.open(out.with_suffix(".png")).size == (3 * width, height)
