@@ -129,3 +129,22 @@ def test_an_env_without_the_declarations_is_a_value_error() -> None:
     obs[:, 10], obs[:, 11] = np.sin(np.radians(20.0)), np.cos(np.radians(20.0))
     assert name == "object tilt (deg)" and np.allclose(variable(obs), 20.0)
     assert EnvProtocol.of("TCL/WallFollow-v0", episodes=1).scenarios == ("sinusoidal",)
+
+
+@pytest.mark.parametrize("scenario", ["T-random", "L-random"])
+def test_the_panda_tray_carry_pipeline_is_configured(scenario: str) -> None:
+    pytest.importorskip("mujoco")
+    pytest.importorskip("gymnasium_robotics")
+    import gymnasium as gym
+
+    from tcl_sb3.experts import demonstration_expert
+    from tcl_sb3.pipeline import PipelineConfig, constraint_variable
+
+    config = PipelineConfig(env_id="TCL/PandaTrayCarry-v0", scenario=scenario)
+    config.validate()  # shipped demonstrations, the figure's variable, the scenario
+    assert constraint_variable(config.env_id)[0] == "object tilt (deg)"
+    env = gym.make(config.env_id, **config.env_kwargs)
+    assert env.unwrapped.object_shape.name == scenario.split("-")[0]
+    # The reference that recorded the demonstrations is the scripted Panda expert
+    expert = demonstration_expert(config.env_id, env)
+    assert type(expert).__name__ == "PandaTrayCarryExpert"
