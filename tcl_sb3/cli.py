@@ -59,12 +59,12 @@ def demo(args: argparse.Namespace) -> int:
     from tcl_sb3.pipeline import PipelineConfig, run_pipeline
 
     scenario = args.scenario
-    if scenario is None:
-        from tcl_sb3.benchmark.stats import env_declaration
+    if scenario is None and args.env in gym.registry:
+        # (an unregistered id keeps None, for the config's "unknown env" error)
+        from tcl_gym import env_class
 
-        # An unregistered id keeps None, for the config's "unknown env" error.
-        scenario = env_declaration(args.env, "trajectory_scenario")
-        if scenario is None and args.env in gym.registry:
+        scenario = getattr(env_class(args.env), "trajectory_scenario", None)
+        if scenario is None:
             raise UsageError(
                 f"--env {args.env} declares no default novel scenario: pass --scenario."
             )
