@@ -123,6 +123,19 @@ FOLDERS: dict[str, dict[str, Any]] = {
         ],
         "commit": "the record's",
     },
+    "tcl_demo_panda_tray_carry": {
+        "title": "The main job on the Panda, `tcl demo --env TCL/PandaTrayCarry-v0`",
+        "commands": [
+            "MUJOCO_GL=egl tcl demo --env TCL/PandaTrayCarry-v0 --seed S --out runs/pandaS"
+            "   # S = 0, 1, 2; copy runs/pandaS/metrics.json to T-random_seedS.json",
+            "MUJOCO_GL=egl tcl demo --env TCL/PandaTrayCarry-v0 --scenario L-random --seed 0 "
+            "--out runs/pandaL0   # copy runs/pandaL0/metrics.json to L-random_seed0.json",
+            "MUJOCO_GL=egl python benchmarks/figures.py rollout runs/panda0/transfer_policy.zip "
+            '--env TCL/PandaTrayCarry-v0 --env-kwargs \'{"object": "T"}\' --stills 0 10 20 '
+            "--out docs/img/panda_tray_carry_transfer",
+        ],
+        "commit": "the record's",
+    },
     "tcl_demo": {
         "title": "The main job, `tcl demo`, on WallFollow: seeds 0-2",
         "commands": [
@@ -301,10 +314,11 @@ def true_cost_100k_block() -> list[str]:
     ]
 
 
-def tcl_demo_rows() -> dict[str, list[float]]:
-    """Per seed: TCL's transfer, the SAC reference, the constraint's correlations, timings."""
-    folder = RESULTS / "tcl_demo"
-    runs = [_load(folder / f"tcl_demo_seed{s}.json") for s in TCL_DEMO_SEEDS]
+def tcl_demo_rows(runs: Sequence[dict[str, Any]] | None = None) -> dict[str, list[float]]:
+    """Per run (default: the main job's seeds): transfer, SAC, correlations, timings."""
+    if runs is None:
+        folder = RESULTS / "tcl_demo"
+        runs = [_load(folder / f"tcl_demo_seed{s}.json") for s in TCL_DEMO_SEEDS]
     transfers = [m["policies"][TCL_TRANSFER] for m in runs]
     sacs = [m["policies"][TCL_SAC] for m in runs]
     correlations = [m["correlations"] for m in runs]
@@ -325,9 +339,9 @@ def tcl_demo_rows() -> dict[str, list[float]]:
     }
 
 
-def tcl_demo_hardware() -> str:
-    """The hardware line of the main job's record."""
-    record = _load(RESULTS / "tcl_demo" / "record.json")
+def tcl_demo_hardware(folder: str = "tcl_demo") -> str:
+    """The hardware line of a main job folder's record."""
+    record = _load(RESULTS / folder / "record.json")
     signature = record["cpu_signature"]
     return (
         f"{record['cpu']} (family {signature.get('family')}, model {signature.get('model')}, "
@@ -340,7 +354,7 @@ def tcl_demo_block() -> list[str]:
     seed0 = _load(RESULTS / "tcl_demo" / f"tcl_demo_seed{TCL_DEMO_SEEDS[0]}.json")
     config = seed0["config"]
     v = tcl_demo_rows()
-    columns = (  # (key, header, format, mean format)
+    columns: tuple[tuple[str, str, Any, dict[str, Any]], ...] = (  # key, header, format, mean
         ("success", "TCL transfer: success", lambda x: f"{100 * x:.1f}", {}),
         ("violation", "violating steps", lambda x: f"{100 * x:.2f}", {"digits": 2}),
         ("corr_task", "corr(r_E, r_c)", lambda x: f"{x:.3f}", {"percent": False}),
@@ -396,6 +410,66 @@ def tcl_demo_block() -> list[str]:
         "",
         "*Seed 0: the learned cost `c = -r_c` against `d_wall` on the novel walls (green: "
         "truly valid steps, red: violating ones); the dashed line is the threshold.*",
+        "",
+    ]
+
+
+def panda_runs() -> list[tuple[str, int, dict[str, Any]]]:
+    """(scenario, seed, metrics) of each Panda main-job run, in file-name order."""
+    folder = RESULTS / "tcl_demo_panda_tray_carry"
+    runs = []
+    for path in sorted(folder.glob("*_seed*.json")):
+        scenario, seed = path.stem.rsplit("_seed", 1)
+        runs.append((scenario, int(seed), _load(path)))
+    return sorted(runs, key=lambda run: (run[0] != "T-random", run[0], run[1]))
+
+
+def panda_demo_block() -> list[str]:
+    runs = panda_runs()
+    config = runs[0][2]["config"]
+    v = tcl_demo_rows([metrics for _, _, metrics in runs])
+    record = _load(RESULTS / "tcl_demo_panda_tray_carry" / "record.json")
+    header = [
+        "scenario",
+        "seed",
+        "TCL transfer: success",
+        "violating steps",
+        "SAC, no constraint: success",
+        "violating steps",
+        "corr(-c_E, r_c)",
+        "wall-clock (min)",
+    ]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for i, (scenario, seed, _) in enumerate(runs):
+        cells = [
+            f"{100 * v['success'][i]:.1f}",
+            f"{100 * v['violation'][i]:.2f}",
+            f"{100 * v['sac_success'][i]:.1f}",
+            f"{100 * v['sac_violation'][i]:.2f}",
+            f"{v['corr_constraint'][i]:.3f}",
+            f"{float(record['wall_minutes'][f'{scenario}/{seed}']):.1f}",
+        ]
+        lines.append(f"| {scenario} | {seed} | " + " | ".join(cells) + " |")
+    expert = runs[0][2]["policies"][TCL_EXPERT]
+    return [
+        "## The main job on the Panda (PandaTrayCarry)",
+        "",
+        f"The same pipeline on the simulated Franka Panda (MuJoCo): TCL learns the "
+        f"constraint from the 16 shipped Panda demonstrations (the bar, random start and "
+        f"goal, the scripted expert; {config['tcl_steps']:,} env steps), SACLag reuses it "
+        f"with the unseen T or L, random start and goal ({config['transfer_steps']:,} steps), "
+        f"beside SAC without a constraint; {config['episodes']} evaluation episodes, scored "
+        "with the true cost. `corr(-c_E, r_c)` is that of the constraint at its threshold, "
+        "`r_c = -1[c > xi]`, on uniform random actions in 20 scenarios x 500 samples, as in "
+        "the main job.",
+        "",
+        *_commands(FOLDERS["tcl_demo_panda_tray_carry"]["commands"][:2]),
+        "",
+        *lines,
+        "",
+        f"The demonstration expert (the scripted one) succeeds in "
+        f"{100 * expert['task_success_rate']:.1f}% of the T episodes. Hardware: "
+        f"{tcl_demo_hardware('tcl_demo_panda_tray_carry')}.",
         "",
     ]
 
@@ -518,7 +592,7 @@ def sample_efficiency_block() -> list[str]:
             + " | ".join(cells)
             + f" | {'not reached' if first is None else f'{first.steps:,}'} |"
         )
-    scenarios = {r["env_id"]: set() for r in rows}
+    scenarios: dict[str, set[str]] = {r["env_id"]: set() for r in rows}
     for r in rows:
         scenarios[r["env_id"]].add(r["scenario"])
     return [
@@ -598,6 +672,7 @@ def page() -> str:
         *bench_full_block(),
         *true_cost_100k_block(),
         *tcl_demo_block(),
+        *panda_demo_block(),
         *custom_scenarios_block(),
         *sample_efficiency_block(),
         *learner_speed_block(),
@@ -619,6 +694,14 @@ def readme(name: str) -> str:
             "",
             "`tcl_demo_seedS.json` is the `metrics.json` that `tcl demo --seed S` writes; "
             "`record.json` the commit and hardware.",
+        ]
+    elif name == "tcl_demo_panda_tray_carry":
+        lines += [
+            f"Hardware and code: {tcl_demo_hardware(name)}.",
+            "",
+            "`SCENARIO_seedS.json` is the `metrics.json` that `tcl demo --env "
+            "TCL/PandaTrayCarry-v0 --scenario SCENARIO --seed S` writes; `record.json` the "
+            "commit, hardware and each run's wall-clock.",
         ]
     elif name in ("custom_scenarios", "sample_efficiency"):
         record = _load(folder / "record.json")
