@@ -451,6 +451,14 @@ def panda_demo_block() -> list[str]:
         ]
         lines.append(f"| {scenario} | {seed} | " + " | ".join(cells) + " |")
     expert = runs[0][2]["policies"][TCL_EXPERT]
+    shared = record.get("wall_clock_shared", {})  # runs whose cores ran something else too
+    if shared:
+        lines += [
+            "",
+            "Wall-clock on idle cores, except: "
+            + "; ".join(f"{run.replace('/', ' seed ')}, {why}" for run, why in shared.items())
+            + ".",
+        ]
     return [
         "## The main job on the Panda (PandaTrayCarry)",
         "",
