@@ -128,8 +128,9 @@ FOLDERS: dict[str, dict[str, Any]] = {
         "commands": [
             "MUJOCO_GL=egl tcl demo --env TCL/PandaTrayCarry-v0 --seed S --out runs/pandaS"
             "   # S = 0, 1, 2; copy runs/pandaS/metrics.json to T-random_seedS.json",
-            "MUJOCO_GL=egl tcl demo --env TCL/PandaTrayCarry-v0 --scenario L-random --seed 0 "
-            "--out runs/pandaL0   # copy runs/pandaL0/metrics.json to L-random_seed0.json",
+            "MUJOCO_GL=egl tcl demo --env TCL/PandaTrayCarry-v0 --scenario L-random --seed S "
+            "--out runs/pandaLS   # S = 0, 1; copy runs/pandaLS/metrics.json to "
+            "L-random_seedS.json",
             "MUJOCO_GL=egl python benchmarks/figures.py rollout runs/panda0/transfer_policy.zip "
             '--env TCL/PandaTrayCarry-v0 --env-kwargs \'{"object": "T"}\' --stills 0 10 20 '
             "--out docs/img/panda_tray_carry_transfer",
