@@ -53,24 +53,12 @@ def demo(args: argparse.Namespace) -> int:
     """The main job (``tcl demo``): learn, transfer, evaluate; see :mod:`tcl_sb3.pipeline`."""
     import logging
 
-    import gymnasium as gym
-
     from tcl_sb3.common.progress import ProgressBars
     from tcl_sb3.pipeline import PipelineConfig, run_pipeline
 
-    scenario = args.scenario
-    if scenario is None and args.env in gym.registry:
-        # (an unregistered id keeps None, for the config's "unknown env" error)
-        from tcl_gym import env_class
-
-        scenario = getattr(env_class(args.env), "trajectory_scenario", None)
-        if scenario is None:
-            raise UsageError(
-                f"--env {args.env} declares no default novel scenario: pass --scenario."
-            )
     config = PipelineConfig(
         env_id=args.env,
-        scenario=scenario or "",
+        scenario=args.scenario,
         tcl_steps=args.tcl_steps,
         transfer_steps=args.transfer_steps,
         episodes=args.episodes,

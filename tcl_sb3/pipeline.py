@@ -70,7 +70,9 @@ class PipelineConfig:
 
     Attributes:
         env_id: A 2D ``tcl_gym`` env with shipped demonstrations.
-        scenario: The novel scenario: a key of the env class's ``scenarios``.
+        scenario: The novel scenario: a key of the env class's ``scenarios``; ``None``
+            (default): the class's ``trajectory_scenario`` (WallFollow's
+            ``"sinusoidal"``, TrayCarry's ``"T-random"``).
         tcl_steps: Env steps of ``TCL.learn``.
         transfer_steps: Env steps of SACLag in the novel scenario (and of the
             unconstrained SAC reference).
@@ -94,7 +96,7 @@ class PipelineConfig:
     """
 
     env_id: str = "TCL/WallFollow-v0"
-    scenario: str = "sinusoidal"
+    scenario: str | None = None
     tcl_steps: int = DEFAULT_LEARN_TIMESTEPS
     transfer_steps: int = 60_000
     episodes: int = 100
@@ -109,6 +111,11 @@ class PipelineConfig:
     out: Path = field(default_factory=lambda: Path("runs/demo"))
     progress: bool = True
 
+    def __post_init__(self) -> None:
+        if self.scenario is None and self.env_id in gym.registry:
+            # (an unregistered id keeps None, for validate's "unknown env" error)
+            self.scenario = getattr(env_class(self.env_id), "trajectory_scenario", None)
+
     def validate(self) -> None:
         """Check the configuration.
 
@@ -122,6 +129,11 @@ class PipelineConfig:
             raise ValueError(f"unknown env {self.env_id!r}; choose one of {shipped}.")
         constraint_variable(self.env_id)  # the figure's variable, before any training
         scenarios = env_class(self.env_id).scenarios
+        if self.scenario is None:
+            raise ValueError(
+                f"{self.env_id} declares no default novel scenario (`trajectory_scenario`): "
+                "pass scenario."
+            )
         if self.scenario not in scenarios:
             raise ValueError(
                 f"unknown scenario {self.scenario!r} for {self.env_id}; choose one of "
@@ -150,7 +162,9 @@ class PipelineConfig:
     @property
     def env_kwargs(self) -> dict[str, Any]:
         """Constructor arguments of the novel scenario."""
-        return dict(env_class(self.env_id).scenarios[self.scenario])
+        if self.scenario is None:
+            self.validate()  # raises, naming the fix
+        return dict(env_class(self.env_id).scenarios[str(self.scenario)])
 
 
 def constraint_variable(env_id: str) -> tuple[str, Callable[[np.ndarray], np.ndarray]]:
